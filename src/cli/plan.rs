@@ -3,10 +3,10 @@
 use std::path::PathBuf;
 
 use super::Outcome;
-use clampwise::doc::job::{JobDoc, OutputFile};
+use clampwise::doc::job::JobDoc;
 use clampwise::fixture::plan::{plan, PlanOptions};
-use clampwise::report::{svg, usd};
-use clampwise::{Error, Result};
+use clampwise::report::outputs::{status_name, write_outputs};
+use clampwise::Result;
 
 /// Arguments of `clampwise plan`.
 #[derive(clap::Args)]
@@ -37,61 +37,8 @@ pub fn run(args: Args) -> Result<Outcome> {
         None => dir.join(job.outputs.dir.as_deref().unwrap_or("out")),
     };
     let mut p = plan(&job, &args.job, &PlanOptions { seed: args.seed })?;
-    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
     let t0 = std::time::Instant::now();
-
-    let files = job.output_files();
-    let mut written: Vec<String> = Vec::new();
-    for f in &files {
-        match f {
-            OutputFile::LayoutJson | OutputFile::LayoutSvg | OutputFile::LayoutUsda => {
-                written.push(f.file_name().to_string())
-            }
-            OutputFile::ProgramNgc => p.layout.warnings.push(
-                "program.ngc was not written: the gripper program is not wired into plan yet"
-                    .into(),
-            ),
-            OutputFile::ReportHtml => p.layout.warnings.push(
-                "report.html was not written: run `clampwise report` on layout.json (not yet part of plan)"
-                    .into(),
-            ),
-        }
-    }
-    written.sort();
-    p.layout.outputs = written.clone();
-    let title = format!("{} — {}", p.layout.job, p.kit.name);
-    if written.iter().any(|w| w == "layout.svg") {
-        let parts: Vec<(String, clampwise::part::TriMesh)> = p
-            .body_names
-            .iter()
-            .cloned()
-            .zip(p.world_meshes.iter().cloned())
-            .collect();
-        let q = p.layout.quality.as_ref().map_or(0.0, |q| q.value);
-        let info = vec![
-            ("status".to_string(), status_name(p.feasible).to_string()),
-            (
-                "quality".to_string(),
-                format!("{} = {q:.6}", job.mechanics.measure.name()),
-            ),
-            ("elements".to_string(), p.chosen.len().to_string()),
-            ("seed".to_string(), p.layout.seed.to_string()),
-        ];
-        let l = svg::svg_from_fixture(&title, info, &p.kit, &p.lattice, &parts, &p.chosen);
-        svg::write_svg_file(&l, &out.join("layout.svg"))?;
-    }
-    if written.iter().any(|w| w == "layout.usda") {
-        let parts: Vec<(String, clampwise::part::TriMesh, nalgebra::Isometry3<f64>)> = p
-            .body_names
-            .iter()
-            .cloned()
-            .zip(p.assembly_meshes.iter().cloned())
-            .map(|(n, m)| (n, m, p.placement))
-            .collect();
-        let scene = usd::usd_from_fixture(&title, &p.kit, &p.lattice, &parts, &p.chosen);
-        usd::write_usda_file(&scene, &out.join("layout.usda"))?;
-    }
-    p.layout.write(&out.join("layout.json"))?;
+    let written = write_outputs(&mut p, &job, &args.job, &out)?;
     p.timings
         .push(("outputs".into(), t0.elapsed().as_secs_f64()));
 
@@ -184,12 +131,4 @@ pub fn run(args: Args) -> Result<Outcome> {
     } else {
         Outcome::NoSolution
     })
-}
-
-fn status_name(ok: bool) -> &'static str {
-    if ok {
-        "ok"
-    } else {
-        "infeasible"
-    }
 }

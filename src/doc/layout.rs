@@ -463,10 +463,54 @@ pub struct Twist {
 pub struct GripperResult {
     /// The program file (relative to the layout).
     pub program: String,
-    /// Final jaw orientation, degrees.
+    /// The gripped part's id.
+    #[serde(default)]
+    pub part: String,
+    /// Final jaw orientation, degrees counter-clockwise from the part's +x axis.
     pub final_orientation_deg: f64,
     /// Final jaw opening, m.
     pub width: f64,
+    /// Starting jaw orientation, degrees.
+    #[serde(default)]
+    pub theta0_deg: f64,
+    /// Turning direction of the search (`ccw` or `cw`).
+    #[serde(default)]
+    pub direction: String,
+    /// Number of beam transitions in the simulated acquisition.
+    #[serde(default)]
+    pub transitions: usize,
+    /// Samples `[θ (deg), d(θ) (m)]` of the exact diameter function of the gripped
+    /// cross-section over `[0, 180)` degrees (for the report's plot).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub diameter: Vec<[f64; 2]>,
+    /// Local minima of the diameter function: `[θ (deg), d (m)]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub minima: Vec<[f64; 2]>,
+    /// Local maxima of the diameter function: `[θ (deg), d (m)]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub maxima: Vec<[f64; 2]>,
+    /// The valley the acquisition ends in: `[θ_lo, θ_hi]` degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub valley_deg: Option<[f64; 2]>,
+    /// The simulated acquisition, one row per transition (the log fields of §6.1.2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub trace: Vec<GripperTraceRow>,
+}
+
+/// One transition of the simulated acquisition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GripperTraceRow {
+    /// Table X, m.
+    pub x: f64,
+    /// Table Y, m.
+    pub y: f64,
+    /// Jaw orientation, degrees.
+    pub orientation_deg: f64,
+    /// Jaw opening, m.
+    pub width: f64,
+    /// State of Algorithm 1 (0–8).
+    pub state: u8,
 }
 
 /// One line of the bill of elements.

@@ -403,7 +403,7 @@ pub fn write_svg(l: &SvgLayout) -> String {
 
 /// Writes the top view to `path` through a temporary file renamed when complete.
 pub fn write_svg_file(layout: &SvgLayout, path: &std::path::Path) -> crate::Result<()> {
-    super::usd::write_atomic(path, write_svg(layout).as_bytes())
+    crate::doc::common::write_atomic(path, &write_svg(layout))
 }
 
 /// Builds the top view from the planner's data: the kit's lattice, placed part meshes

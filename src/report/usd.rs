@@ -394,16 +394,7 @@ fn write_element(s: &mut String, name: &str, e: &UsdElement) {
 
 /// Writes the stage to `path` through a temporary file renamed when complete.
 pub fn write_usda_file(scene: &UsdScene, path: &std::path::Path) -> crate::Result<()> {
-    write_atomic(path, write_usda(scene).as_bytes())
-}
-
-/// Writes `bytes` to `path` via `path.tmp` and a rename (nothing half-written).
-pub(crate) fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> crate::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(|e| crate::Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| crate::Error::io(path, e))
+    crate::doc::common::write_atomic(path, &write_usda(scene))
 }
 
 /// The solids of a kit element as USD solids (element frame).
