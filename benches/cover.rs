@@ -81,6 +81,15 @@ fn main() {
     if quick {
         cases.retain(|c| c.1 <= 1_000);
     }
+    if let Some(only) = args.iter().find_map(|a| a.strip_prefix("n=")) {
+        let only: usize = only.parse().expect("n=<number>");
+        cases.retain(|c| c.1 == only);
+    }
+    let ours_only = args.iter().any(|a| a == "ours");
+    let seed: u64 = args
+        .iter()
+        .find_map(|a| a.strip_prefix("seed="))
+        .map_or(1, |s| s.parse().expect("seed=<number>"));
     println!(
         "| space | n | target | cover time s | size | before pruning | quality | rounds (c) | iterations (successful) | greedy time s | greedy size | greedy quality | speed-up |"
     );
@@ -99,13 +108,13 @@ fn main() {
             &cands,
             &CoverMeasure::Ball,
             target,
-            &CoverOptions::with_seed(1),
+            &CoverOptions::with_seed(seed),
         )
         .expect("valid request");
         let t_cover = t0.elapsed().as_secs_f64();
         let q = recheck_quality(&cands.points_of(&r.indices), &Gauge::Ball, Some(target)).0;
         let greedy_max = if space == "r6" { 10_000 } else { 1_000 };
-        let (tg, gs, gq) = if n <= greedy_max {
+        let (tg, gs, gq) = if n <= greedy_max && !ours_only {
             let o = ExpandingOracle::new(Gauge::Ball);
             let t1 = Instant::now();
             let g = greedy_cover(&cands, &o, Some(target), None);

@@ -3,9 +3,18 @@
 //! contact-generated), candidate generation, interference filtering and pairwise conflicts.
 //! A timed harness printing one row per part (the stages are milliseconds to seconds long).
 //!
-//! `cargo bench --bench fixture`.
+//! Then the whole planner (`clampwise plan` without the command line) on a 1-part job (the
+//! bracket example), a 2-part job (a plate with a block on it, generated here) and the
+//! 3-part assembly example: candidates, elements, quality, and seconds per stage (loading,
+//! contacts, placements, candidates, interference, selection, quality, figures, …,
+//! outputs). `cargo bench --bench fixture -- plan` runs only this part.
 
+use std::path::Path;
 use std::time::Instant;
+
+use clampwise::doc::job::JobDoc;
+use clampwise::fixture::plan::{plan, PlanOptions};
+use clampwise::report::outputs::write_outputs;
 
 use clampwise::doc::kit::find_kit;
 use clampwise::fixture::candidates::{generate, CandidateOptions};
@@ -79,7 +88,104 @@ fn run(name: &str, mesh: &TriMesh, kit: &Kit, lattice: &Lattice) {
     );
 }
 
+/// An ASCII STL of an axis-aligned box (mm).
+fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
+    let v = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut s = String::from("solid box\n");
+    for q in quads {
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            s.push_str("  facet normal 0 0 0\n    outer loop\n");
+            for i in t {
+                let p = v(i);
+                s.push_str(&format!("      vertex {} {} {}\n", p[0], p[1], p[2]));
+            }
+            s.push_str("    endloop\n  endfacet\n");
+        }
+    }
+    s.push_str("endsolid box\n");
+    s
+}
+
+fn plan_row(name: &str, file: &Path) {
+    let job = JobDoc::read(file).expect("job");
+    let t = Instant::now();
+    let mut p = plan(&job, file, &PlanOptions::default()).expect("plan");
+    let out = tempfile::tempdir().expect("temp dir");
+    let t_out = Instant::now();
+    write_outputs(&mut p, &job, file, out.path()).expect("outputs");
+    p.timings
+        .push(("outputs".into(), t_out.elapsed().as_secs_f64()));
+    let total = t.elapsed().as_secs_f64();
+    let q = p.layout.quality.as_ref().map_or(0.0, |q| q.value);
+    println!(
+        "{name:<22} parts {} bodies {} candidates {:>4} dropped {:>3} elements {} {} quality {:.6} total {:.2} s",
+        job.parts.len(),
+        p.body_names.len(),
+        p.layout.candidates,
+        p.layout.dropped.values().sum::<usize>(),
+        p.chosen.len(),
+        if p.feasible { "ok" } else { "infeasible" },
+        q,
+        total
+    );
+    let stages: Vec<String> = p
+        .timings
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.3}"))
+        .collect();
+    println!("    stages (s): {}", stages.join(", "));
+}
+
+fn plan_bench() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    println!("plan: whole planner per job");
+    plan_row("bracket (1 part)", &root.join("examples/bracket/job.toml"));
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(
+        dir.path().join("plate.stl"),
+        box_stl([0.0, 0.0, 0.0], [120.0, 80.0, 10.0]),
+    )
+    .expect("write");
+    std::fs::write(
+        dir.path().join("block.stl"),
+        box_stl([0.0, 0.0, 0.0], [30.0, 50.0, 25.0]),
+    )
+    .expect("write");
+    let job = "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
+        [[parts]]\nid = \"plate\"\nsource = \"plate.stl\"\n\n\
+        [[parts]]\nid = \"block\"\nsource = \"block.stl\"\npose = { xyz = [45.0, 15.0, 10.0] }\n\n\
+        [mechanics]\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
+        [goal]\nkind = \"max-scale\"\nelements = 6\nseed = 1\n\n\
+        [placement]\nrotation_step = 30.0\ntranslation_samples = 3\n";
+    let file = dir.path().join("job.toml");
+    std::fs::write(&file, job).expect("write job");
+    plan_row("plate+block (2 parts)", &file);
+    plan_row(
+        "assembly (3 parts)",
+        &root.join("examples/assembly/job.toml"),
+    );
+}
+
 fn main() {
+    if std::env::args().skip(1).any(|a| a == "plan") {
+        plan_bench();
+        return;
+    }
+    plan_bench();
     let (_, doc) = find_kit("system16-metric", None).expect("kit");
     let kit = Kit::from_doc(&doc);
     let lattice = Lattice::new(&kit.table);

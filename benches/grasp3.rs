@@ -1,7 +1,12 @@
 //! Optimal three-finger planar grasp: the O(n² log n) sweep against the O(n³) brute force
 //! (thesis Theorem 3.3.2), on random star-shaped (non-convex) polygons.
 //!
-//! `cargo bench --bench grasp3`; set `GRASP3_BENCH_QUICK=1` for the smaller sizes only.
+//! `cargo bench --bench grasp3`; set `GRASP3_BENCH_QUICK=1` for the smaller sizes only
+//! (sweep and brute at 100 and 250, the sweep alone at 500 and 1000).
+//!
+//! The goals (issue 4): the sweep at least 30× faster than brute force at 500 vertices, and
+//! the sweep's growth from 500 to 4000 vertices no steeper than n^2.3, i.e.
+//! `ln(t4000 / t500) / ln 8 ≤ 2.3`. Every size first checks that both methods agree on ρ*.
 
 use clampwise::part::Polygon;
 use clampwise::synth::grasp3::{optimal_grasps, Grasp3Options, Method};

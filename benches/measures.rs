@@ -4,16 +4,25 @@
 //!
 //! - `ball-sum/{engine,hull}/n`: the residual radius of `n` contacts × 8 cone edges in ℝ⁶
 //!   (n = 4, 8, 16), support-function engine vs. enumerating the hull's facets;
-//! - `ball-assembly/{engine,engine-1e-3,hull}/k`: 2- and 3-body assemblies (ℝ¹², ℝ¹⁸);
+//! - `ball-assembly/{engine,engine-1e-3,engine-1e-2,hull}/k`: 2- and 3-body assemblies
+//!   (ℝ¹², ℝ¹⁸), exact and with a certified relative gap (a case whose single run exceeds
+//!   5 s of CPU is reported, not benchmarked); the hull only for k = 2 and only with
+//!   `CLAMPWISE_BENCH_SLOW=1` (one run takes minutes);
 //! - `ball-max/{engine,enumeration}/n`: the `max` model (Minkowski sum of the contacts'
 //!   hulls) for n = 3..8, the engine vs. the hull of all `∏(m_i + 1)` Minkowski points
-//!   (enumeration only where it finishes in reasonable time).
+//!   (enumeration for n = 3, and n = 4 with `CLAMPWISE_BENCH_SLOW=1`; benchmarked when
+//!   one run takes at most 2 s).
+//!
+//! Before each case its value, bounds and number of support queries are printed to stderr
+//! with the CPU time per run of this thread (load-independent, unlike criterion's wall
+//! clock on a shared machine).
 
 use std::hint::black_box;
+use std::time::{Duration, Instant};
 
 use clampwise::measure::ball::{ball_by_enumeration, minkowski_points};
 use clampwise::measure::hull::ConvexHull;
-use clampwise::measure::{largest_scale, ForceModel, Target, Tolerance};
+use clampwise::measure::{largest_scale, EngineResult, ForceModel, Target, Tolerance};
 use clampwise::wrench::{
     BodyFrame, ConeApprox, Contact, ContactModel, FrictionOptions, Space, WrenchSystem,
 };
@@ -108,6 +117,9 @@ fn bench_sum(c: &mut Criterion) {
     for n in [4usize, 8, 16] {
         let sys = grasp(n, n as u64);
         let pts = points(&sys);
+        probe(&format!("ball-sum/engine/{n}"), || {
+            largest_scale(&sys, &ForceModel::Sum, &Target::Ball, &Tolerance::default()).unwrap()
+        });
         g.bench_with_input(BenchmarkId::new("engine", n), &sys, |b, s| {
             b.iter(|| {
                 largest_scale(
@@ -119,6 +131,9 @@ fn bench_sum(c: &mut Criterion) {
                 .unwrap()
             })
         });
+        probe_value(&format!("ball-sum/hull/{n}"), || {
+            ball_by_enumeration(&pts).unwrap()
+        });
         g.bench_with_input(BenchmarkId::new("hull", n), &pts, |b, p| {
             b.iter(|| ball_by_enumeration(black_box(p)).unwrap())
         });
@@ -126,35 +141,121 @@ fn bench_sum(c: &mut Criterion) {
     g.finish();
 }
 
+/// True when `CLAMPWISE_BENCH_SLOW=1`: also run the slow enumeration twins (the ℝ¹² hull
+/// of the 2-body assembly, the 6561-point Minkowski hull of 4 contacts).
+fn slow() -> bool {
+    std::env::var_os("CLAMPWISE_BENCH_SLOW").is_some_and(|v| v == "1")
+}
+
+/// CPU time consumed by this thread, in seconds: the first field of
+/// `/proc/thread-self/schedstat` (nanoseconds on the CPU), else utime + stime from
+/// `/proc/thread-self/stat` (clock ticks, assumed 100 Hz). `None` off Linux.
+fn thread_cpu_seconds() -> Option<f64> {
+    if let Ok(s) = std::fs::read_to_string("/proc/thread-self/schedstat") {
+        if let Some(ns) = s
+            .split_whitespace()
+            .next()
+            .and_then(|x| x.parse::<f64>().ok())
+        {
+            return Some(ns * 1e-9);
+        }
+    }
+    let s = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ut: f64 = f.get(11)?.parse().ok()?;
+    let st: f64 = f.get(12)?.parse().ok()?;
+    Some((ut + st) / 100.0)
+}
+
+/// CPU time per run of `f` (repeated until 0.3 s of CPU and 3 runs, or one run over 2 s):
+/// unlike criterion's wall-clock figures it does not grow when other processes share
+/// the cores. Falls back to wall time without `/proc`.
+fn cpu_per_run<T>(f: impl Fn() -> T) -> (Duration, usize) {
+    let now = thread_cpu_seconds;
+    let wall = Instant::now();
+    let c0 = now();
+    let mut runs = 0usize;
+    loop {
+        black_box(f());
+        runs += 1;
+        let spent = match (c0, now()) {
+            (Some(a), Some(b)) => b - a,
+            _ => wall.elapsed().as_secs_f64(),
+        };
+        if (spent >= 0.3 && runs >= 3) || spent > 2.0 {
+            return (Duration::from_secs_f64(spent / runs as f64), runs);
+        }
+    }
+}
+
+/// One run of an engine case printed before the measurement (queries = support
+/// queries), with its CPU time per run. Returns the CPU time per run.
+fn probe(label: &str, f: impl Fn() -> EngineResult) -> Duration {
+    let r = f();
+    let (cpu, runs) = cpu_per_run(&f);
+    eprintln!(
+        "{label}: value {:.9} bounds [{:.9}, {:.9}] exact {} queries {}; cpu {:.3} ms/run ({runs} runs)",
+        r.bounds.value,
+        r.bounds.lower,
+        r.bounds.upper,
+        r.bounds.exact,
+        r.bounds.iterations,
+        cpu.as_secs_f64() * 1e3
+    );
+    cpu
+}
+
+/// As [`probe`] for a facet-enumeration twin returning the value.
+fn probe_value(label: &str, f: impl Fn() -> f64) -> Duration {
+    let v = f();
+    let (cpu, runs) = cpu_per_run(&f);
+    eprintln!(
+        "{label}: value {v:.9}; cpu {:.3} ms/run ({runs} runs)",
+        cpu.as_secs_f64() * 1e3
+    );
+    cpu
+}
+
 fn bench_assembly(c: &mut Criterion) {
     let mut g = c.benchmark_group("ball-assembly");
     g.sample_size(10);
     for k in [2usize, 3] {
         let sys = assembly(k, 4, 100 + k as u64);
-        g.bench_with_input(BenchmarkId::new("engine", k), &sys, |b, s| {
-            b.iter(|| {
-                largest_scale(
-                    black_box(s),
-                    &ForceModel::Sum,
-                    &Target::Ball,
-                    &Tolerance::default(),
-                )
-                .unwrap()
-            })
-        });
-        g.bench_with_input(BenchmarkId::new("engine-1e-3", k), &sys, |b, s| {
-            b.iter(|| {
-                largest_scale(
-                    black_box(s),
-                    &ForceModel::Sum,
-                    &Target::Ball,
-                    &Tolerance::with_rel_gap(1e-3),
-                )
-                .unwrap()
-            })
-        });
-        if k == 2 {
+        eprintln!(
+            "ball-assembly/{k}: {} bodies, {} contacts, {} wrenches in R^{}",
+            k,
+            sys.contacts.len(),
+            sys.all_wrenches().count(),
+            sys.dim
+        );
+        let tols = [
+            ("engine", Tolerance::default()),
+            ("engine-1e-3", Tolerance::with_rel_gap(1e-3)),
+            ("engine-1e-2", Tolerance::with_rel_gap(1e-2)),
+        ];
+        for (name, tol) in tols {
+            let once = probe(&format!("ball-assembly/{name}/{k}"), || {
+                largest_scale(&sys, &ForceModel::Sum, &Target::Ball, &tol).unwrap()
+            });
+            if once > Duration::from_secs(5) {
+                eprintln!(
+                    "ball-assembly/{name}/{k}: one run takes over 5 s of CPU, not benchmarked"
+                );
+                continue;
+            }
+            g.bench_with_input(BenchmarkId::new(name, k), &sys, |b, s| {
+                b.iter(|| {
+                    largest_scale(black_box(s), &ForceModel::Sum, &Target::Ball, &tol).unwrap()
+                })
+            });
+        }
+        // The hull of 72 points in ℝ¹² runs for minutes: only with CLAMPWISE_BENCH_SLOW=1.
+        if k == 2 && slow() {
             let pts = points(&sys);
+            probe_value(&format!("ball-assembly/hull/{k}"), || {
+                ball_by_enumeration(&pts).unwrap()
+            });
             g.bench_with_input(BenchmarkId::new("hull", k), &pts, |b, p| {
                 b.iter(|| ball_by_enumeration(black_box(p)).unwrap())
             });
@@ -168,6 +269,9 @@ fn bench_max(c: &mut Criterion) {
     g.sample_size(10);
     for n in 3usize..=8 {
         let sys = grasp(n, 1000 + n as u64);
+        probe(&format!("ball-max/engine/{n}"), || {
+            largest_scale(&sys, &ForceModel::Max, &Target::Ball, &Tolerance::default()).unwrap()
+        });
         g.bench_with_input(BenchmarkId::new("engine", n), &sys, |b, s| {
             b.iter(|| {
                 largest_scale(
@@ -179,8 +283,18 @@ fn bench_max(c: &mut Criterion) {
                 .unwrap()
             })
         });
-        if n == 3 {
+        // The 6561-point hull of n = 4 takes long: only with CLAMPWISE_BENCH_SLOW=1.
+        if n == 3 || (n == 4 && slow()) {
+            // ∏(m_i + 1) = 9^n Minkowski points: 729 for n = 3, 6561 for n = 4.
             let mink = minkowski_points(&sys.contacts);
+            eprintln!("ball-max/enumeration/{n}: {} points", mink.len());
+            let once = probe_value(&format!("ball-max/enumeration/{n}"), || {
+                ConvexHull::new(&mink).unwrap().min_offset()
+            });
+            if once > Duration::from_secs(2) {
+                eprintln!("ball-max/enumeration/{n}: one run takes over 2 s, not benchmarked");
+                continue;
+            }
             g.bench_with_input(BenchmarkId::new("enumeration", n), &mink, |b, p| {
                 b.iter(|| ConvexHull::new(black_box(p)).unwrap().min_offset())
             });

@@ -16,7 +16,6 @@
 use std::path::{Path, PathBuf};
 
 use clampwise::doc::grasp::GraspDoc;
-use clampwise::part::{self, LoadOptions};
 use clampwise::wrench::closure::{closure, to_body_twist, ClosureOptions};
 use clampwise::wrench::{BodyFrame, Space, WrenchSystem};
 use clampwise::{Error, Result};
@@ -24,7 +23,7 @@ use nalgebra::Point3;
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use super::Outcome;
+use super::{LoadedPart, Outcome};
 
 /// Arguments of `clampwise closure`.
 #[derive(clap::Args)]
@@ -129,45 +128,9 @@ pub fn grasp_frames(doc: &GraspDoc, base: &Path, part: Option<&Path>) -> Result<
     };
     let defaults: Option<Vec<BodyFrame>> = match &path {
         None => None,
-        Some(p) => Some(part_frames(p, doc.space)?),
+        Some(p) => Some(LoadedPart::load(p, doc.space)?.frames()),
     };
     Ok(doc.frames(defaults.as_deref()))
-}
-
-fn part_frames(path: &Path, space: Space) -> Result<Vec<BodyFrame>> {
-    let ext = part::load::extension(path);
-    let profile = ext == "json" || ext == "dxf";
-    match (space, profile) {
-        (Space::Planar, true) => {
-            let poly = part::load_profile(path)?;
-            let c = poly.centroid();
-            let l = poly
-                .vertices()
-                .iter()
-                .map(|v| (v - c).norm())
-                .fold(0.0, f64::max);
-            Ok(vec![BodyFrame {
-                torque_reference: Point3::new(c.x, c.y, 0.0),
-                characteristic_length: if l > 0.0 { l } else { 1.0 },
-            }])
-        }
-        (Space::Spatial, false) => Ok(part::load(path, &LoadOptions::default())?
-            .bodies
-            .iter()
-            .map(|b| BodyFrame {
-                torque_reference: b.center_of_mass,
-                characteristic_length: b.characteristic_length,
-            })
-            .collect()),
-        (Space::Planar, false) => {
-            Err(
-                Error::input(path, "", "a planar grasp needs a planar profile")
-                    .with_hint("give a profile (.json or .dxf) as the part of a planar grasp"),
-            )
-        }
-        (Space::Spatial, true) => Err(Error::input(path, "", "a spatial grasp needs a 3-D part")
-            .with_hint("give a URDF, STL or OBJ file as the part of a spatial grasp")),
-    }
 }
 
 /// The torque references and characteristic lengths as JSON (one value when one body).

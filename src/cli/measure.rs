@@ -14,14 +14,13 @@ use clampwise::measure::polytope::{
     boundary_wrenches, mesh_boundary_wrenches, polygon_boundary_wrenches,
 };
 use clampwise::measure::{self, ForceModel, MeasureKind, MeasureOptions, Tolerance};
-use clampwise::part::{self, LoadOptions, Polygon};
 use clampwise::wrench::{BodyFrame, Space, WrenchSystem};
 use clampwise::{Error, Result};
 use nalgebra::{DVector, Point3, Vector3};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
-use super::Outcome;
+use super::{LoadedPart, Outcome};
 
 /// Arguments of `clampwise measure`.
 #[derive(clap::Args)]
@@ -191,33 +190,6 @@ fn cli_loads(args: &Args) -> Result<Option<Vec<Vec<f64>>>> {
     Ok(if out.is_empty() { None } else { Some(out) })
 }
 
-enum LoadedPart {
-    Bodies(Vec<part::Body>),
-    Profile(Polygon),
-}
-
-fn load_part(path: &Path, space: Space) -> Result<LoadedPart> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
-    let profile = ext == "json" || ext == "dxf";
-    match (space, profile) {
-        (Space::Planar, true) => Ok(LoadedPart::Profile(part::load_profile(path)?)),
-        (Space::Spatial, false) => Ok(LoadedPart::Bodies(
-            part::load(path, &LoadOptions::default())?.bodies,
-        )),
-        (Space::Planar, false) => {
-            Err(
-                Error::input(path, "", "a planar grasp needs a planar profile")
-                    .with_hint("give a profile (.json or .dxf) as the part of a planar grasp"),
-            )
-        }
-        (Space::Spatial, true) => Err(Error::input(path, "", "a spatial grasp needs a 3-D part")
-            .with_hint("give a URDF, STL or OBJ file as the part of a spatial grasp")),
-    }
-}
-
 fn vec3(v: &[f64]) -> Vector3<f64> {
     Vector3::new(
         v.first().copied().unwrap_or(0.0),
@@ -242,30 +214,10 @@ fn evaluate(
         _ => None,
     };
     let loaded = match &part_path {
-        Some(p) => Some(load_part(p, doc.space)?),
+        Some(p) => Some(LoadedPart::load(p, doc.space)?),
         None => None,
     };
-    let defaults: Option<Vec<BodyFrame>> = loaded.as_ref().map(|l| match l {
-        LoadedPart::Bodies(bs) => bs
-            .iter()
-            .map(|b| BodyFrame {
-                torque_reference: b.center_of_mass,
-                characteristic_length: b.characteristic_length,
-            })
-            .collect(),
-        LoadedPart::Profile(poly) => {
-            let c = poly.centroid();
-            let l = poly
-                .vertices()
-                .iter()
-                .map(|v| (v - c).norm())
-                .fold(0.0, f64::max);
-            vec![BodyFrame {
-                torque_reference: Point3::new(c.x, c.y, 0.0),
-                characteristic_length: if l > 0.0 { l } else { 1.0 },
-            }]
-        }
-    });
+    let defaults: Option<Vec<BodyFrame>> = loaded.as_ref().map(LoadedPart::frames);
     let frames = doc.frames(defaults.as_deref());
     let friction = doc.friction();
     let sys = WrenchSystem::new(doc.space, &contacts, &frames, &friction)

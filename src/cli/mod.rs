@@ -109,9 +109,68 @@ pub fn print_text(text: &str) -> Result<()> {
     }
 }
 
-/// The error for a subcommand that this build does not provide yet.
-pub fn not_yet(name: &str) -> clampwise::Error {
-    clampwise::Error::Usage(format!(
-        "`clampwise {name}` is not available in this build yet"
-    ))
+/// The part a grasp document refers to: 3-D bodies, or a planar profile.
+pub(crate) enum LoadedPart {
+    /// Bodies of a URDF, STL or OBJ file.
+    Bodies(Vec<clampwise::part::Body>),
+    /// A planar profile (polygon JSON or DXF).
+    Profile(clampwise::part::Polygon),
+}
+
+impl LoadedPart {
+    /// Loads the part of a grasp in `space`: a profile for planar grasps, bodies for
+    /// spatial ones; the other pairings are input errors naming the file.
+    pub(crate) fn load(
+        path: &std::path::Path,
+        space: clampwise::wrench::Space,
+    ) -> clampwise::Result<LoadedPart> {
+        use clampwise::part;
+        use clampwise::wrench::Space;
+        use clampwise::Error;
+        let ext = part::load::extension(path);
+        let profile = ext == "json" || ext == "dxf";
+        match (space, profile) {
+            (Space::Planar, true) => Ok(LoadedPart::Profile(part::load_profile(path)?)),
+            (Space::Spatial, false) => Ok(LoadedPart::Bodies(
+                part::load(path, &part::LoadOptions::default())?.bodies,
+            )),
+            (Space::Planar, false) => {
+                Err(
+                    Error::input(path, "", "a planar grasp needs a planar profile")
+                        .with_hint("give a profile (.json or .dxf) as the part of a planar grasp"),
+                )
+            }
+            (Space::Spatial, true) => {
+                Err(Error::input(path, "", "a spatial grasp needs a 3-D part")
+                    .with_hint("give a URDF, STL or OBJ file as the part of a spatial grasp"))
+            }
+        }
+    }
+
+    /// The default body frames: centre of mass and characteristic length of each body,
+    /// or the profile's centroid and its largest vertex distance.
+    pub(crate) fn frames(&self) -> Vec<clampwise::wrench::BodyFrame> {
+        use clampwise::wrench::BodyFrame;
+        match self {
+            LoadedPart::Bodies(bs) => bs
+                .iter()
+                .map(|b| BodyFrame {
+                    torque_reference: b.center_of_mass,
+                    characteristic_length: b.characteristic_length,
+                })
+                .collect(),
+            LoadedPart::Profile(poly) => {
+                let c = poly.centroid();
+                let l = poly
+                    .vertices()
+                    .iter()
+                    .map(|v| (v - c).norm())
+                    .fold(0.0, f64::max);
+                vec![BodyFrame {
+                    torque_reference: nalgebra::Point3::new(c.x, c.y, 0.0),
+                    characteristic_length: if l > 0.0 { l } else { 1.0 },
+                }]
+            }
+        }
+    }
 }

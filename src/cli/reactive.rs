@@ -6,6 +6,7 @@ use clampwise::doc::common::write_atomic;
 use clampwise::gripper::diameter::DiameterFunction;
 use clampwise::gripper::parallel_jaw::{
     default_start, simulate_direct, trace_csv, Ending, GripperConfig, Pose, RunOptions,
+    DEFAULT_JAW_LENGTH, DEFAULT_MAX_WIDTH,
 };
 use clampwise::gripper::program::{write_program, ProgramSettings};
 use clampwise::gripper::svg::run_svg;
@@ -70,6 +71,12 @@ pub struct Args {
     /// Seed of the noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Largest jaw opening (mm).
+    #[arg(long, default_value_t = DEFAULT_MAX_WIDTH)]
+    max_width: f64,
+    /// Jaw length (mm): the beams span it.
+    #[arg(long, default_value_t = DEFAULT_JAW_LENGTH)]
+    jaw_length: f64,
     /// Start offset of the gripper centre from the middle of the part (mm), as `DX,DY`.
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     offset: Option<(f64, f64)>,
@@ -117,6 +124,8 @@ pub fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
 #[allow(clippy::too_many_arguments)]
 pub fn gripper_config(
     beam_spacing: f64,
+    max_width: f64,
+    jaw_length: f64,
     virtual_beams: bool,
     noise: f64,
     hysteresis: Option<f64>,
@@ -125,6 +134,8 @@ pub fn gripper_config(
 ) -> Result<GripperConfig> {
     let cfg = GripperConfig {
         beam_spacing,
+        max_width,
+        jaw_length,
         virtual_beams,
         noise,
         hysteresis: hysteresis.unwrap_or(2.0 * noise),
@@ -158,6 +169,8 @@ pub fn run(args: Args) -> Result<Outcome> {
     }
     let cfg = gripper_config(
         args.beam_spacing,
+        args.max_width,
+        args.jaw_length,
         args.virtual_beams,
         args.noise,
         args.hysteresis,

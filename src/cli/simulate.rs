@@ -4,12 +4,27 @@ use super::reactive::{gripper_config, parse_pair, pose_json, round9, MM_PER_M};
 use super::Outcome;
 use clampwise::doc::common::write_atomic;
 use clampwise::gripper::interp::{load_program, run_program};
-use clampwise::gripper::parallel_jaw::{home, Gripper};
+use clampwise::gripper::parallel_jaw::{
+    home, Gripper, Pose, DEFAULT_JAW_LENGTH, DEFAULT_MAX_WIDTH,
+};
 use clampwise::gripper::program::IoMap;
 use clampwise::part::Polygon;
 use clampwise::{Error, Result};
 use nalgebra::Vector2;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
+
+/// Parses `NAME=LINE`.
+fn parse_io(s: &str) -> std::result::Result<(String, u32), String> {
+    let (name, line) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected `NAME=LINE`, got `{s}`"))?;
+    let line = line
+        .trim()
+        .parse::<u32>()
+        .map_err(|e| format!("`{line}`: {e}"))?;
+    Ok((name.trim().to_string(), line))
+}
 
 /// Arguments of `clampwise simulate`.
 #[derive(clap::Args)]
@@ -43,6 +58,16 @@ pub struct Args {
     /// Seed of the noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Largest jaw opening (mm).
+    #[arg(long, default_value_t = DEFAULT_MAX_WIDTH)]
+    max_width: f64,
+    /// Jaw length (mm): the beams span it.
+    #[arg(long, default_value_t = DEFAULT_JAW_LENGTH)]
+    jaw_length: f64,
+    /// Controller line of a signal, as `NAME=LINE` (repeatable; the job's `[gripper] io`;
+    /// names as in formats/program.md).
+    #[arg(long, value_parser = parse_io, value_name = "NAME=LINE")]
+    io: Vec<(String, u32)>,
     /// Height of the cross-section of a mesh part (m, part frame).
     #[arg(long, allow_negative_numbers = true)]
     section_z: Option<f64>,
@@ -75,20 +100,50 @@ pub fn run(args: Args) -> Result<Outcome> {
     };
     let cfg = gripper_config(
         args.beam_spacing,
+        args.max_width,
+        args.jaw_length,
         args.virtual_beams,
         args.noise,
         args.hysteresis,
         args.samples,
         args.seed,
     )?;
+    let overrides: BTreeMap<String, u32> = args.io.iter().cloned().collect();
+    let io = IoMap::default()
+        .with_overrides(&overrides)
+        .map_err(|problems| {
+            let msg: Vec<String> = problems
+                .iter()
+                .map(|p| {
+                    format!(
+                        "--io {}: {}",
+                        p.place.trim_start_matches("gripper.io."),
+                        p.message
+                    )
+                })
+                .collect();
+            Error::Usage(msg.join("; "))
+        })?;
     let prog = load_program(&args.program)?;
-    let mut g = Gripper::new(&part, MM_PER_M, cfg.clone(), home(&cfg));
-    let out = run_program(
-        &prog,
-        &mut g,
-        &IoMap::default(),
-        args.pick.unwrap_or((0.0, 0.0)),
-    )?;
+    // The part lies at the pick site; the simulator works in work coordinates (as the
+    // direct run of `plan` does), and poses are reported relative to the part origin.
+    let pick = args.pick.unwrap_or((0.0, 0.0));
+    let mut g = Gripper::placed(
+        &part,
+        MM_PER_M,
+        Vector2::new(pick.0, pick.1),
+        cfg.clone(),
+        home(&cfg),
+    );
+    let mut out = run_program(&prog, &mut g, &io, (0.0, 0.0))?;
+    let from_pick = |p: &mut Pose| {
+        p.x -= pick.0;
+        p.y -= pick.1;
+    };
+    from_pick(&mut out.final_pose);
+    if let Some(p) = out.grasp.as_mut() {
+        from_pick(p);
+    }
     if let Some(p) = &args.trace {
         let mut s = out.log.join("\n");
         s.push('\n');

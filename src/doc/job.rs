@@ -458,11 +458,12 @@ pub struct GripperSpec {
     /// The part to pick (default: the first part).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub part: Option<BodyRef>,
-    /// Largest jaw opening, job units (default: 1.5 × the part's largest width).
+    /// Largest jaw opening, job units (default: 1.5 × the part's largest width at the jaw
+    /// height, and at least that width plus both jaws' beams and 2 mm).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jaw_max_width: Option<f64>,
-    /// Distance between the two light beams of a jaw, job units (default: a tenth of the
-    /// jaw opening).
+    /// Distance D between the two light beams of a jaw, job units (default 0.8 mm, the
+    /// thesis's gripper; D12 = 2D is the height of the valley the search ends in).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beam_spacing: Option<f64>,
     /// Starting orientation of the jaws, degrees (default 0).
@@ -471,9 +472,20 @@ pub struct GripperSpec {
     /// Turning direction: `ccw` (default) or `cw`.
     #[serde(default)]
     pub direction: Direction,
-    /// Height above the table for rapid moves, job units (default: part height + 20 mm).
+    /// Height above the table for rapid moves, job units (default: 20 mm above the part's
+    /// top with the part held, i.e. part height + jaw height above its bottom + 20 mm).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub safe_height: Option<f64>,
+    /// Height of the jaws (the beams' plane) above the table while gripping, job units: the
+    /// part is gripped at its cross-section there (default: the middle of the part's height
+    /// as it rests in the layout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jaw_height: Option<f64>,
+    /// Where the part waits to be picked: the table X/Y of its origin, job units, resting
+    /// as in the layout but with its axes parallel to the table's (default `[0, 0]`, the
+    /// table frame's origin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pick: Option<[f64; 2]>,
     /// Overrides of the controller I/O map: signal name → pin number (see `formats/program.md`).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub io: BTreeMap<String, u32>,
@@ -891,6 +903,7 @@ impl JobDoc {
                 ("jaw_max_width", gr.jaw_max_width),
                 ("beam_spacing", gr.beam_spacing),
                 ("safe_height", gr.safe_height),
+                ("jaw_height", gr.jaw_height),
             ] {
                 if let Some(x) = v {
                     p.positive(&format!("gripper.{name}"), x);
@@ -906,6 +919,9 @@ impl JobDoc {
             }
             if !gr.theta0.is_finite() {
                 p.push("gripper.theta0", "not a finite number");
+            }
+            if let Some(xy) = &gr.pick {
+                p.finite_vec("gripper.pick", xy, Some(2));
             }
         }
         if let Some(files) = &self.outputs.files {

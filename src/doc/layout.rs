@@ -111,6 +111,11 @@ pub struct LayoutDoc {
     /// Quality against number of elements (the cover's trade-off curve).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub tradeoff: Vec<TradeoffPoint>,
+    /// The point of `tradeoff` that is the chosen layout: its number of elements (the
+    /// curve's qualities are the selection's measure with the selection's cone
+    /// discretization, certified lower bounds; the chosen layout's own figure is `quality`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tradeoff_chosen: Option<usize>,
     /// Optional 2-D projections of the wrench space for drawings.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub projections: Vec<Projection>,
@@ -416,6 +421,13 @@ pub struct Locating {
     pub clamps_toward_locators: bool,
     /// Both of the above.
     pub deterministic: bool,
+    /// Rank of the locators' frictionless contact wrenches (table supports, part–part
+    /// contacts, pins, stops, plate locators, rest buttons and supports).
+    #[serde(default)]
+    pub rank: usize,
+    /// Dimension of the wrench space (full rank fixes the position to first order).
+    #[serde(default)]
+    pub dimension: usize,
     /// Explanation for the reviewer.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
@@ -923,6 +935,7 @@ mod tests {
                 elements: 1,
                 quality: 0.25,
             }],
+            tradeoff_chosen: Some(1),
             projections: vec![],
             twists: vec![],
             gripper: None,

@@ -43,6 +43,9 @@ pub const DEFAULT_MAX_WIDTH: f64 = 87.0;
 pub const VIRTUAL_BEAM_RANGE: f64 = 1.5;
 /// Resolution of the A/D converter reading beam intensity (12 bits, MAX186).
 pub const AD_LEVELS: f64 = 4096.0;
+/// Clearance (mm) added to the part's largest width and both jaws' beam offsets when the
+/// jaws open for the start ([`default_start`]).
+pub const START_MARGIN: f64 = 2.0;
 /// Default safety limit on control-loop iterations of Algorithm 1.
 pub const DEFAULT_MAX_ITERATIONS: usize = 200_000;
 
@@ -262,7 +265,25 @@ impl Gripper {
     /// A gripper around `part` (coordinates scaled by `mm_per_unit` into mm), starting at
     /// `start`, with its beams read once.
     pub fn new(part: &Polygon, mm_per_unit: f64, config: GripperConfig, start: Pose) -> Self {
-        let pts = part.vertices().iter().map(|v| v * mm_per_unit).collect();
+        Self::placed(part, mm_per_unit, Vector2::zeros(), config, start)
+    }
+
+    /// A gripper around `part` lying with its origin at `offset` (mm, work coordinates;
+    /// axes parallel to the work axes): poses are then in work coordinates. The program
+    /// simulator and the direct run of a program with a pick site both use this, so that
+    /// they do the same arithmetic.
+    pub fn placed(
+        part: &Polygon,
+        mm_per_unit: f64,
+        offset: Vector2<f64>,
+        config: GripperConfig,
+        start: Pose,
+    ) -> Self {
+        let pts = part
+            .vertices()
+            .iter()
+            .map(|v| v * mm_per_unit + offset)
+            .collect();
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
         let mut g = Gripper {
             part: pts,
@@ -719,8 +740,21 @@ pub fn simulate_direct(
     start: Pose,
     opts: &RunOptions,
 ) -> Run {
+    simulate_direct_placed(part, mm_per_unit, Vector2::zeros(), config, start, opts)
+}
+
+/// [`simulate_direct`] with the part's origin at `offset` (mm, work coordinates; see
+/// [`Gripper::placed`]): `start` and the results are in work coordinates.
+pub fn simulate_direct_placed(
+    part: &Polygon,
+    mm_per_unit: f64,
+    offset: Vector2<f64>,
+    config: GripperConfig,
+    start: Pose,
+    opts: &RunOptions,
+) -> Run {
     let h = home(&config);
-    let mut g = Gripper::new(part, mm_per_unit, config, h);
+    let mut g = Gripper::placed(part, mm_per_unit, offset, config, h);
     approach(&mut g, start);
     run_algorithm1(&mut g, opts)
 }
@@ -739,13 +773,19 @@ pub fn default_start(part: &Polygon, mm_per_unit: f64, config: &GripperConfig, c
     let dmax = DiameterFunction::new(&pts)
         .map(|d| d.local_maxima().iter().map(|m| m.value).fold(0.0, f64::max))
         .unwrap_or(0.0);
-    let w = dmax + 2.0 * (config.beam_inset + config.beam_spacing) + 2.0;
+    let w = start_width(dmax, config);
     Pose {
         x: mid.x,
         y: mid.y,
         c,
         w: w.min(config.max_width),
     }
+}
+
+/// The opening the jaws need to start around a part `dmax` mm wide at its widest: the
+/// width, both jaws' beam offsets and [`START_MARGIN`] (not clamped to the jaw range).
+pub fn start_width(dmax: f64, config: &GripperConfig) -> f64 {
+    dmax + 2.0 * (config.beam_inset + config.beam_spacing) + START_MARGIN
 }
 
 /// Writes the transition log as CSV: `transition,x_mm,y_mm,orientation_deg,width_mm,state`,

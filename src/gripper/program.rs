@@ -172,6 +172,8 @@ pub struct PickSite {
     pub x: f64,
     /// y of the part origin (mm, work coordinates).
     pub y: f64,
+    /// Height of the part origin (mm, work Z): the jaws acquire at `z + grip_height`.
+    pub z: f64,
 }
 
 /// The part's planned pose in the fixture layout (from `layout.json`), in the part's
@@ -212,6 +214,8 @@ pub struct ProgramSettings {
     pub log_file: String,
     /// Part name for the header comment.
     pub part_name: String,
+    /// Further header comment lines (where the section was cut, the placement's source).
+    pub notes: Vec<String>,
 }
 
 impl Default for ProgramSettings {
@@ -227,6 +231,7 @@ impl Default for ProgramSettings {
             pick: PickSite::default(),
             log_file: "clampwise-acquire.log".into(),
             part_name: "part".into(),
+            notes: Vec::new(),
         }
     }
 }
@@ -279,9 +284,14 @@ pub fn write_program(
         .into_iter()
         .map(|(f, m)| format!("gripper.{f}: {m}"))
         .collect();
+    if !settings.grip_height.is_finite() {
+        bad.push(format!(
+            "grip_height: must be a finite number, got {}",
+            settings.grip_height
+        ));
+    }
     for (name, v) in [
         ("safe_z", settings.safe_z),
-        ("grip_height", settings.grip_height),
         ("feed_xy", settings.feed_xy),
         ("feed_c", settings.feed_c),
         ("feed_z", settings.feed_z),
@@ -294,6 +304,14 @@ pub fn write_program(
     let all = [start.x, start.y, start.c, start.w, opts.travel, opts.turn];
     if all.iter().any(|v| !v.is_finite()) {
         bad.push("start pose / travel: not finite".into());
+    }
+    let (pk, pl) = (settings.pick, place);
+    let mut targets = vec![pk.x, pk.y, pk.z];
+    if let Some(t) = pl {
+        targets.extend([t.x, t.y, t.z, t.orientation_deg]);
+    }
+    if targets.iter().any(|v| !v.is_finite()) {
+        bad.push("pick site / placement target: not finite".into());
     }
     if !bad.is_empty() {
         return Err(Error::Usage(format!(
@@ -323,6 +341,9 @@ pub fn write_program(
         num(config.beam_spacing),
         num(config.d12())
     );
+    for note in &settings.notes {
+        l!("({})", sanitize(note));
+    }
     l!("");
     l!("(--- header: millimetres, XY plane, feed per minute, work offset G54, absolute ---)");
     l!("G21 G17 G94 G90");
@@ -335,7 +356,7 @@ pub fn write_program(
     );
     l!(
         "#<grip_z> = {}  (jaw height while acquiring)",
-        num(settings.grip_height)
+        num(settings.pick.z + settings.grip_height)
     );
     l!(
         "#<travel> = {}  (longest translation of one probing move, mm)",
@@ -529,7 +550,16 @@ pub fn write_program(
     l!("  #<gc> = #5425");
     l!("  G0 Z#<safe_z>");
     if let Some(t) = place {
-        let (tx, ty, tz) = (t.x * mm_per_unit, t.y * mm_per_unit, t.z * mm_per_unit);
+        // In mm, rounded to 1e-9 mm (the layout's metres carry 12 decimals).
+        let mm = |v: f64| {
+            let r = (v * mm_per_unit * 1e9).round() / 1e9;
+            if r == 0.0 {
+                0.0
+            } else {
+                r
+            }
+        };
+        let (tx, ty, tz) = (mm(t.x), mm(t.y), mm(t.z));
         let phi = t.orientation_deg;
         l!(
             "  (--- placement: part origin to X{} Y{} Z{}, turned {} degrees ---)",
@@ -665,7 +695,8 @@ mod num_tests {
 pub struct GripperProgram {
     /// The RS-274/NGC text.
     pub text: String,
-    /// The direct simulation of the acquisition (same steps as the program).
+    /// The direct simulation of the acquisition (same steps as the program), in work
+    /// coordinates (mm): the part's origin at the pick site.
     pub run: super::parallel_jaw::Run,
     /// The start pose used (mm, degrees, part frame).
     pub start: Pose,
@@ -695,6 +726,21 @@ pub fn gripper_program(
         ..RunOptions::default()
     };
     let text = write_program(config, start, &opts, settings, mm_per_unit, place)?;
-    let run = super::parallel_jaw::simulate_direct(part, mm_per_unit, config.clone(), start, &opts);
+    // The direct run with the part at the pick site, in work coordinates: the same
+    // arithmetic as the program on the simulator (`clampwise simulate --pick`).
+    let pick = settings.pick;
+    let at_pick = Pose {
+        x: pick.x + start.x,
+        y: pick.y + start.y,
+        ..start
+    };
+    let run = super::parallel_jaw::simulate_direct_placed(
+        part,
+        mm_per_unit,
+        nalgebra::Vector2::new(pick.x, pick.y),
+        config.clone(),
+        at_pick,
+        &opts,
+    );
     Ok(GripperProgram { text, run, start })
 }

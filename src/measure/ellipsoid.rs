@@ -338,105 +338,180 @@ pub fn ellipsoid_measure(
     })
 }
 
-/// The slow twin: maximizes `ρ_ball(P_c)` over `c` by a coarse grid of half-width
-/// `radius` (characteristic lengths) and then a zooming grid search (`1/ρ` is convex in
-/// `c`, so the local refinement finds the optimum). Returns `(r*, c̃*)`.
+/// The direct search stops when its certified bounds meet to this relative gap.
+pub const SEARCH_REL_GAP: f64 = 1e-11;
+/// Most ball-measure evaluations (engine runs) of the direct search.
+pub const SEARCH_MAX_EVALUATIONS: usize = 5000;
+
+/// What the direct search over reference points found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchResult {
+    /// The best ball measure found: `ρ_ball(P_c)` at `reference_offset` (attained).
+    pub lower: f64,
+    /// Certified upper bound on `max ρ_ball(P_c)` over the search ball `|c̃| ≤ radius`
+    /// (from the subgradient inequality of the convex `1/ρ`; +∞ when none was found).
+    /// When the maximizer lies inside the ball (the usual case: the best point is well
+    /// inside), this bounds the global `r*`.
+    pub upper: f64,
+    /// The best offsets found (flat, 2 planar or 3 spatial per body).
+    pub reference_offset: Vec<f64>,
+    /// Ball-measure evaluations used.
+    pub evaluations: usize,
+}
+
+/// `ρ_ball(P_c)` at offsets `c` (flat) with `h = h_{P_c}(a)` and the gradient with
+/// respect to `c̃` of `t(c̃') = |T(c̃')ᵀ a_P| / h`, where `a` is the unit normal of the
+/// engine's nearest facet of `P_c` and `a_P` the same halfspace in `P`'s frame. Since
+/// `a_P·w ≤ h` holds on `P`, `t ≤ 1/ρ_ball` everywhere and `t = 1/h` at `c`, so the gradient
+/// is a subgradient certificate for the convex `1/ρ_ball`: `1/ρ_ball(c̃') ≥ 1/h + g·(c̃' − c̃)`.
+/// `None` when not in closure.
+pub fn ball_and_subgradient(
+    set: &SupportSet,
+    space: Space,
+    c: &[f64],
+    tol: &Tolerance,
+) -> Option<(f64, f64, Vec<f64>)> {
+    let shifted = set.map_points(|w| shift_wrench(space, w, c));
+    let r = engine::run(&shifted, &Target::Ball, tol, None);
+    if !r.closure {
+        return None;
+    }
+    let facet = r.facet?;
+    let a = facet.normal.as_slice();
+    let h = shifted.support_value(a);
+    if !(h > 0.0 && h.is_finite()) {
+        return None;
+    }
+    let b = space.block_dim();
+    let p = comps(space);
+    let mut g = vec![0.0; c.len()];
+    // |a| = 1; per block a = [w, v] with w = u − c̃ × v.
+    for (blk, gi) in a.chunks(b).zip(g.chunks_mut(p)) {
+        match space {
+            Space::Planar => {
+                // w = [u_x − v c̃_y, u_y + v c̃_x]: ∂|·|/∂c̃ = v [w_y, −w_x].
+                let (wx, wy, v) = (blk[0], blk[1], blk[2]);
+                gi[0] = v * wy / h;
+                gi[1] = -v * wx / h;
+            }
+            Space::Spatial => {
+                // ∂(u − c̃ × v)·δ = v × δ, so ∂|·|/∂c̃ = w × v.
+                let (w, v) = (&blk[..3], &blk[3..]);
+                gi[0] = (w[1] * v[2] - w[2] * v[1]) / h;
+                gi[1] = (w[2] * v[0] - w[0] * v[2]) / h;
+                gi[2] = (w[0] * v[1] - w[1] * v[0]) / h;
+            }
+        }
+    }
+    Some((r.bounds.value, h, g))
+}
+
+/// The slow twin of [`ellipsoid_measure`]: maximizes `ρ_ball(P_c)` directly over the
+/// reference offsets `c̃` in the ball `|c̃| ≤ radius` (characteristic lengths), evaluating
+/// the ball measure with the engine at each trial point. `1/ρ_ball` is convex in `c̃`
+/// (a maximum of norms of affine maps, §2.3.5) but not smooth — its optimum usually sits on
+/// a kink where several facets tie — so a grid or compass search stalls a few 1e-6 short.
+/// Instead this is the classical (deep-cut) ellipsoid method of Shor and Nemirovski–Yudin
+/// driven by the subgradient of [`ball_and_subgradient`]: it converges on non-smooth convex
+/// functions at a fixed rate per evaluation and certifies its own gap, since every
+/// evaluation gives `min 1/ρ ≥ 1/h − √(gᵀPg)` over the current ellipsoid `{x : (x −
+/// c)ᵀP⁻¹(x − c) ≤ 1}`, which holds every maximizer in the starting ball. It shares no
+/// code with the SOCP (no clarabel, no cut pool in wrench space). Stops at
+/// [`SEARCH_REL_GAP`] or [`SEARCH_MAX_EVALUATIONS`].
+pub fn ellipsoid_search(
+    set: &SupportSet,
+    space: Space,
+    bodies: usize,
+    radius: f64,
+) -> SearchResult {
+    let n = comps(space) * bodies;
+    let tol = Tolerance::default();
+    let nf = n as f64;
+    let mut x = vec![0.0; n];
+    let mut pm = vec![0.0; n * n];
+    for i in 0..n {
+        pm[i * n + i] = radius * radius;
+    }
+    let mut best = 0.0;
+    let mut best_c = x.clone();
+    // Lower bound on min 1/ρ over the ellipsoid, i.e. 1/upper.
+    let mut inv_upper = f64::NEG_INFINITY;
+    let mut evaluations = 0;
+    let mut pg = vec![0.0; n];
+    while evaluations < SEARCH_MAX_EVALUATIONS {
+        evaluations += 1;
+        let Some((rho, h, g)) = ball_and_subgradient(set, space, &x, &tol) else {
+            // Closure does not depend on the reference point: no closure anywhere.
+            break;
+        };
+        if rho > best {
+            best = rho;
+            best_c = x.clone();
+        }
+        for (i, o) in pg.iter_mut().enumerate() {
+            *o = (0..n).map(|j| pm[i * n + j] * g[j]).sum();
+        }
+        let gpg: f64 = g.iter().zip(&pg).map(|(a, b)| a * b).sum();
+        if gpg.is_nan() || gpg <= 0.0 {
+            // Zero subgradient: x minimizes 1/ρ (or the ellipsoid has collapsed).
+            if g.iter().all(|v| *v == 0.0) {
+                inv_upper = inv_upper.max(1.0 / h);
+            }
+            break;
+        }
+        let sq = gpg.sqrt();
+        inv_upper = inv_upper.max(1.0 / h - sq);
+        let upper = if inv_upper > 0.0 {
+            1.0 / inv_upper
+        } else {
+            f64::INFINITY
+        };
+        if upper.is_finite() && upper - best <= SEARCH_REL_GAP * upper {
+            break;
+        }
+        // Deep cut: every maximizer y has g·(y − x) ≤ 1/best − 1/h = −α √(gᵀPg).
+        let alpha = ((1.0 / h - 1.0 / best) / sq).clamp(0.0, 0.99);
+        let tau = (1.0 + nf * alpha) / (nf + 1.0);
+        let sigma = 2.0 * (1.0 + nf * alpha) / ((nf + 1.0) * (1.0 + alpha));
+        let delta = nf * nf * (1.0 - alpha * alpha) / (nf * nf - 1.0);
+        for (xi, pgi) in x.iter_mut().zip(&pg) {
+            *xi -= tau * pgi / sq;
+        }
+        for i in 0..n {
+            for j in 0..n {
+                pm[i * n + j] = delta * (pm[i * n + j] - sigma * pg[i] * pg[j] / gpg);
+            }
+        }
+        // Keep P symmetric against round-off.
+        for i in 0..n {
+            for j in 0..i {
+                let m = 0.5 * (pm[i * n + j] + pm[j * n + i]);
+                pm[i * n + j] = m;
+                pm[j * n + i] = m;
+            }
+        }
+    }
+    SearchResult {
+        lower: best,
+        upper: if inv_upper > 0.0 {
+            (1.0 / inv_upper).max(best)
+        } else {
+            f64::INFINITY
+        },
+        reference_offset: best_c,
+        evaluations,
+    }
+}
+
+/// [`ellipsoid_search`] as `(r*, c̃*)`.
 pub fn ellipsoid_by_search(
     set: &SupportSet,
     space: Space,
     bodies: usize,
     radius: f64,
 ) -> (f64, Vec<f64>) {
-    let p = comps(space);
-    let nc = p * bodies;
-    let tol = Tolerance::default();
-    let f = |c: &[f64]| ball_at(set, space, c, &tol);
-    let mut best_c = vec![0.0; nc];
-    let mut best = f(&best_c);
-    let steps = 4i64;
-    if nc <= 3 {
-        let total = (2 * steps + 1).pow(nc as u32);
-        for idx in 0..total {
-            let mut k = idx;
-            let mut c = vec![0.0; nc];
-            for x in c.iter_mut() {
-                *x = ((k % (2 * steps + 1)) - steps) as f64 * radius / steps as f64;
-                k /= 2 * steps + 1;
-            }
-            let v = f(&c);
-            if v > best {
-                best = v;
-                best_c = c;
-            }
-        }
-    }
-    // Zooming grid: the 5^n grid of half-width w around the best point so far; move to
-    // its best point, or halve w when the centre is best. Robust on the non-smooth
-    // (convex) 1/ρ, whose kinks stall a compass search.
-    use rand::{Rng, SeedableRng};
-    const RANDOM_DIRECTIONS: usize = 48;
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1995);
-    let offsets = [-1.0, -0.5, 0.0, 0.5, 1.0];
-    let mut w = radius / steps as f64;
-    let mut rounds = 0;
-    while w > 1e-10 && rounds < 5000 {
-        rounds += 1;
-        let total = if nc <= 4 { 5usize.pow(nc as u32) } else { 0 };
-        let mut moved = false;
-        let centre = best_c.clone();
-        for idx in 0..total {
-            let mut k = idx;
-            let mut c = centre.clone();
-            for x in c.iter_mut() {
-                *x += offsets[k % 5] * w;
-                k /= 5;
-            }
-            let v = f(&c);
-            if v > best {
-                best = v;
-                best_c = c;
-                moved = true;
-            }
-        }
-        // Random directions catch narrow improving cones at kinks.
-        for _ in 0..RANDOM_DIRECTIONS {
-            let d: Vec<f64> = (0..nc).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let n = d
-                .iter()
-                .map(|x| x * x)
-                .sum::<f64>()
-                .sqrt()
-                .max(f64::MIN_POSITIVE);
-            let c: Vec<f64> = centre.iter().zip(&d).map(|(x, y)| x + w * y / n).collect();
-            let v = f(&c);
-            if v > best {
-                best = v;
-                best_c = c;
-                moved = true;
-            }
-        }
-        if nc > 4 {
-            for j in 0..nc {
-                for o in [-1.0, 1.0] {
-                    let mut c = centre.clone();
-                    c[j] += o * w;
-                    let v = f(&c);
-                    if v > best {
-                        best = v;
-                        best_c = c;
-                        moved = true;
-                    }
-                }
-            }
-        }
-        // Expand after a move (to travel along valleys), shrink otherwise.
-        w = if moved {
-            (w * 1.5).min(radius)
-        } else {
-            w * 0.5
-        };
-    }
-    (best, best_c)
+    let r = ellipsoid_search(set, space, bodies, radius);
+    (r.lower, r.reference_offset)
 }
 
 #[cfg(test)]
@@ -447,13 +522,15 @@ mod tests {
     use nalgebra::{Point3, Vector3};
 
     fn square_grasp(offset: Vector3<f64>) -> WrenchSystem {
-        // Four frictionless fingers on a unit square's sides, off-centre, plus two more to
-        // make it a closure grasp.
+        // Four frictionless fingers on a unit square's sides, off-centre (all four turn
+        // the square the same way), plus two more to make it a closure grasp.
         let pts = [
             (Point3::new(0.3, -1.0, 0.0), Vector3::new(0.0, 1.0, 0.0)),
             (Point3::new(-0.3, 1.0, 0.0), Vector3::new(0.0, -1.0, 0.0)),
             (Point3::new(-1.0, -0.4, 0.0), Vector3::new(1.0, 0.0, 0.0)),
             (Point3::new(1.0, 0.4, 0.0), Vector3::new(-1.0, 0.0, 0.0)),
+            (Point3::new(-1.0, 0.5, 0.0), Vector3::new(1.0, 0.0, 0.0)),
+            (Point3::new(1.0, -0.2, 0.0), Vector3::new(-1.0, 0.0, 0.0)),
         ];
         let cs: Vec<Contact> = pts
             .iter()
@@ -473,8 +550,25 @@ mod tests {
         let sys = square_grasp(Vector3::zeros());
         let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
         let r = ellipsoid_measure(&set, Space::Planar, 1, &Tolerance::default()).unwrap();
-        let (s, _) = ellipsoid_by_search(&set, Space::Planar, 1, 2.0);
-        assert!((r.bounds.value - s).abs() < 1e-6, "{:?} vs {s}", r.bounds);
+        let b0 = ball_at(&set, Space::Planar, &[0.0, 0.0], &Tolerance::default());
+        assert!(r.closure && b0 > 0.05, "{:?} {b0}", r.bounds);
+        assert!(r.bounds.value > b0 * 1.005, "{:?} vs {b0}", r.bounds);
+        let s = ellipsoid_search(&set, Space::Planar, 1, 2.0);
+        assert!(
+            (r.bounds.value - s.lower).abs() < 1e-8,
+            "{:?} vs {s:?}",
+            r.bounds
+        );
+        // The search's certified bracket holds the SOCP's attained value.
+        assert!(
+            s.lower <= s.upper && s.upper - s.lower <= 1e-9 * s.upper,
+            "{s:?}"
+        );
+        assert!(
+            r.bounds.value <= s.upper * (1.0 + 1e-10),
+            "{:?} vs {s:?}",
+            r.bounds
+        );
         let moved = square_grasp(Vector3::new(3.0, -2.0, 0.0));
         let set2 = SupportSet::from_system(&moved, &ForceModel::Sum).unwrap();
         let r2 = ellipsoid_measure(&set2, Space::Planar, 1, &Tolerance::default()).unwrap();
@@ -484,5 +578,49 @@ mod tests {
         let moved_c = [c1[0] + 3.0, c1[1] - 2.0];
         let at = ball_at(&set2, Space::Planar, &moved_c, &Tolerance::default());
         assert!((at - r.bounds.value).abs() < 1e-9, "{at} vs {:?}", r.bounds);
+    }
+
+    /// The subgradient of `t(c̃) = |T(c̃)ᵀa| / h` matches central differences, and the
+    /// certificate `1/ρ(c̃') ≥ 1/h + g·(c̃' − c̃)` holds at other reference points.
+    #[test]
+    fn subgradient_matches_differences_and_certifies() {
+        use rand::{Rng, SeedableRng};
+        let sys = square_grasp(Vector3::new(0.2, -0.1, 0.0));
+        let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
+        let tol = Tolerance::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for _ in 0..10 {
+            let c = [rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5)];
+            let (rho, h, g) = ball_and_subgradient(&set, Space::Planar, &c, &tol).unwrap();
+            assert!(rho > 0.0 && h >= rho * (1.0 - 1e-12) && h <= rho * (1.0 + 1e-9));
+            // The halfspace in P's frame, then t at shifted points.
+            let shifted = set.map_points(|w| shift_wrench(Space::Planar, w, &c));
+            let r = engine::run(&shifted, &Target::Ball, &tol, None);
+            let a_p = unshift_normal(Space::Planar, r.facet.unwrap().normal.as_slice(), &c);
+            let t = |q: &[f64]| {
+                let m: Vec<f64> = q.iter().map(|x| -x).collect();
+                let a = unshift_normal(Space::Planar, &a_p, &m);
+                a.iter().map(|x| x * x).sum::<f64>().sqrt() / h
+            };
+            assert!((t(&c) - 1.0 / h).abs() < 1e-12);
+            for k in 0..2 {
+                let e = 1e-6;
+                let (mut p, mut m) = (c, c);
+                p[k] += e;
+                m[k] -= e;
+                let fd = (t(&p) - t(&m)) / (2.0 * e);
+                assert!(
+                    (fd - g[k]).abs() < 1e-6 * (1.0 + g[k].abs()),
+                    "{fd} vs {}",
+                    g[k]
+                );
+            }
+            for _ in 0..5 {
+                let q = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
+                let lin = 1.0 / h + g[0] * (q[0] - c[0]) + g[1] * (q[1] - c[1]);
+                let at = ball_at(&set, Space::Planar, &q, &tol);
+                assert!(1.0 / at >= lin - 1e-9, "1/ρ = {} < {lin}", 1.0 / at);
+            }
+        }
     }
 }

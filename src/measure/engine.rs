@@ -45,7 +45,7 @@
 //! which may be confirmed.
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 
 use nalgebra::DVector;
 
@@ -349,10 +349,11 @@ fn ratio(b: f64, hl: f64) -> f64 {
     }
 }
 
+/// Per-facet scalars. The facet's vertices, neighbours and normal live in flat arrays of
+/// the engine (`d` entries per facet): vertex `k` is opposite the ridge shared with
+/// neighbour `k`.
+#[derive(Debug, Clone, Copy)]
 struct Facet {
-    verts: Vec<u32>,
-    nbr: Vec<u32>,
-    normal: Vec<f64>,
     /// Smallest `a·v` over the vertices.
     b_min: f64,
     /// Largest `a·v` over the vertices.
@@ -376,6 +377,32 @@ impl Ord for HeapItem {
     }
 }
 
+/// Scratch buffers of [`Engine::push_facet`] (reused, so a facet costs no allocation).
+#[derive(Default)]
+struct FacetWork {
+    /// Orthonormal basis of the facet's span, flat (`d` per row).
+    basis: Vec<f64>,
+    tmp: Vec<f64>,
+    normal: Vec<f64>,
+    aux: Vec<f64>,
+    /// Input: the new facet's vertices and neighbours, and a guess of its normal.
+    verts: Vec<u32>,
+    nbr: Vec<u32>,
+    guess: Vec<f64>,
+}
+
+/// Scratch lists of [`Engine::insert`].
+#[derive(Default)]
+struct InsertWork {
+    point: Vec<f64>,
+    stack: Vec<u32>,
+    visible: Vec<u32>,
+    horizon: Vec<(u32, usize)>,
+    new: Vec<u32>,
+    /// `(hash of the ridge's vertex set, facet, position of the vertex left out)`.
+    ridges: Vec<(u64, u32, u32)>,
+}
+
 struct Engine<'a> {
     set: &'a SupportSet,
     target: TargetFn,
@@ -383,9 +410,17 @@ struct Engine<'a> {
     scale: f64,
     /// Vertex coordinates, row-major.
     vx: Vec<f64>,
-    /// Storage indices chosen for each vertex.
-    labels: Vec<Vec<u32>>,
+    /// Storage indices chosen for each vertex: vertex `i`'s are
+    /// `labels[loff[i]..loff[i + 1]]`.
+    labels: Vec<u32>,
+    loff: Vec<usize>,
     facets: Vec<Facet>,
+    /// Facet vertices, `d` per facet.
+    fverts: Vec<u32>,
+    /// Facet neighbours, `d` per facet (neighbour `k` across the ridge opposite vertex `k`).
+    fnbr: Vec<u32>,
+    /// Facet outward unit normals, `d` per facet.
+    fnormal: Vec<f64>,
     center: Vec<f64>,
     mark: Vec<u32>,
     stamp: u32,
@@ -395,6 +430,10 @@ struct Engine<'a> {
     queries: usize,
     scratch: Vec<f64>,
     chosen: Vec<u32>,
+    /// A copy of the direction being queried.
+    dir: Vec<f64>,
+    fw: FacetWork,
+    iw: InsertWork,
 }
 
 enum Init {
@@ -450,7 +489,11 @@ pub fn run_collect(
         scale: set.scale(),
         vx: Vec::new(),
         labels: Vec::new(),
+        loff: vec![0],
         facets: Vec::new(),
+        fverts: Vec::new(),
+        fnbr: Vec::new(),
+        fnormal: Vec::new(),
         center: vec![0.0; d],
         mark: Vec::new(),
         stamp: 0,
@@ -459,6 +502,9 @@ pub fn run_collect(
         queries: 0,
         scratch: vec![0.0; d],
         chosen: Vec::new(),
+        dir: Vec::with_capacity(d),
+        fw: FacetWork::default(),
+        iw: InsertWork::default(),
     };
     match e.initial_simplex() {
         Init::Ok => {}
@@ -470,37 +516,93 @@ pub fn run_collect(
     e.expand(tol, threshold, collect)
 }
 
+/// An order-independent hash term of a vertex index (splitmix64 finalizer): the hash of a
+/// vertex set is the wrapping sum of its members' terms.
+#[inline]
+fn mix(v: u32) -> u64 {
+    let mut z = u64::from(v).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Projects `g` onto the complement of the flat orthonormal `basis` (into `tmp`) and keeps
+/// it in `normal` when its relative residual beats `best`.
+fn try_dir(
+    g: &[f64],
+    basis: &[f64],
+    d: usize,
+    tmp: &mut Vec<f64>,
+    normal: &mut Vec<f64>,
+    best: &mut f64,
+) {
+    tmp.clear();
+    tmp.extend_from_slice(g);
+    orthogonalize(tmp, basis, d);
+    let n = dot(tmp, tmp).sqrt() / dot(g, g).sqrt().max(f64::MIN_POSITIVE);
+    if n > *best {
+        *best = n;
+        std::mem::swap(normal, tmp);
+    }
+}
+
 impl<'a> Engine<'a> {
     fn vertex(&self, i: u32) -> &[f64] {
         let i = i as usize;
         &self.vx[i * self.d..(i + 1) * self.d]
     }
 
+    fn vertex_count(&self) -> usize {
+        self.loff.len() - 1
+    }
+
+    fn normal(&self, f: u32) -> &[f64] {
+        let f = f as usize;
+        &self.fnormal[f * self.d..(f + 1) * self.d]
+    }
+
+    fn verts(&self, f: u32) -> &[u32] {
+        let f = f as usize;
+        &self.fverts[f * self.d..(f + 1) * self.d]
+    }
+
     /// Queries `h_P(u)`, storing the point as a new (tentative) vertex; returns
     /// `(value, vertex index)`.
     fn query(&mut self, u: &[f64]) -> (f64, u32) {
         self.queries += 1;
-        let mut out = std::mem::take(&mut self.scratch);
-        let mut chosen = std::mem::take(&mut self.chosen);
-        let h = self.set.support_into(u, &mut out, &mut chosen);
-        let idx = self.labels.len() as u32;
-        self.vx.extend_from_slice(&out);
-        self.labels.push(chosen.clone());
-        self.scratch = out;
-        self.chosen = chosen;
+        let h = self
+            .set
+            .support_into(u, &mut self.scratch, &mut self.chosen);
+        let idx = self.vertex_count() as u32;
+        self.vx.extend_from_slice(&self.scratch);
+        self.labels.extend_from_slice(&self.chosen);
+        self.loff.push(self.labels.len());
         (h, idx)
+    }
+
+    /// Queries along the normal of facet `f`.
+    fn query_normal(&mut self, f: u32) -> (f64, u32) {
+        let mut dir = std::mem::take(&mut self.dir);
+        dir.clear();
+        dir.extend_from_slice(self.normal(f));
+        let r = self.query(&dir);
+        self.dir = dir;
+        r
     }
 
     /// Forgets the last queried vertex (it was not inserted).
     fn drop_last(&mut self) {
-        self.labels.pop();
-        self.vx.truncate(self.labels.len() * self.d);
+        self.loff.pop();
+        let n = self.vertex_count();
+        self.labels.truncate(self.loff[n]);
+        self.vx.truncate(n * self.d);
     }
 
     fn initial_simplex(&mut self) -> Init {
         let d = self.d;
         let aff = AFFINE_EPS * self.scale;
-        let mut basis: Vec<Vec<f64>> = Vec::new();
+        // Orthonormal basis of the differences to the first point, flat.
+        let mut basis: Vec<f64> = Vec::with_capacity(d * d);
         let mut chosen: Vec<u32> = Vec::new();
         // First point: the support point along the first coordinate axis that gives a
         // non-zero point (any point will do).
@@ -548,15 +650,15 @@ impl<'a> Engine<'a> {
                 let s = if dot(&u, &base) > 0.0 { -1.0 } else { 1.0 };
                 return Init::Flat(u.iter().map(|x| x * s).collect());
             }
-            let diff: Vec<f64> = self
+            let mut r: Vec<f64> = self
                 .vertex(i)
                 .iter()
                 .zip(&base)
                 .map(|(a, b)| a - b)
                 .collect();
-            let r = orthogonalize(&diff, &basis);
+            orthogonalize(&mut r, &basis, d);
             let n = dot(&r, &r).sqrt();
-            basis.push(r.iter().map(|x| x / n).collect());
+            basis.extend(r.iter().map(|x| x / n));
             chosen.push(i);
         }
         // Centre: centroid of the simplex (stays strictly inside Q forever).
@@ -570,11 +672,15 @@ impl<'a> Engine<'a> {
         // Facet k is opposite chosen[k]; its neighbour across the ridge opposite vertex
         // chosen[j] is facet j.
         for k in 0..=d {
-            let verts: Vec<u32> = (0..=d).filter(|&j| j != k).map(|j| chosen[j]).collect();
-            let nbr: Vec<u32> = (0..=d).filter(|&j| j != k).map(|j| j as u32).collect();
-            let f = self.make_facet(verts, nbr, None);
-            self.facets.push(f);
-            self.mark.push(0);
+            self.fw.verts.clear();
+            self.fw
+                .verts
+                .extend((0..=d).filter(|&j| j != k).map(|j| chosen[j]));
+            self.fw.nbr.clear();
+            self.fw
+                .nbr
+                .extend((0..=d).filter(|&j| j != k).map(|j| j as u32));
+            self.push_facet(false);
         }
         Init::Ok
     }
@@ -582,91 +688,129 @@ impl<'a> Engine<'a> {
     /// Removes vertex `i`, which must be the last-but-one; the last moves into its slot.
     fn remove_vertex(&mut self, i: u32) {
         let d = self.d;
-        let last = self.labels.len() - 1;
+        let last = self.vertex_count() - 1;
         let i = i as usize;
         debug_assert_eq!(i + 1, last);
-        let tail: Vec<f64> = self.vx[last * d..].to_vec();
-        self.vx[i * d..(i + 1) * d].copy_from_slice(&tail);
-        self.labels.swap(i, last);
+        self.vx.copy_within(last * d..(last + 1) * d, i * d);
+        let (a, b) = (self.loff[i], self.loff[last]);
+        let len_last = self.labels.len() - b;
+        self.labels.copy_within(b.., a);
+        self.labels.truncate(a + len_last);
+        self.loff[last] = a + len_last;
         self.drop_last();
     }
 
-    fn make_facet(&self, verts: Vec<u32>, nbr: Vec<u32>, guess: Option<&[f64]>) -> Facet {
+    /// Appends the facet spanned by `fw.verts` with neighbours `fw.nbr` (normal from the
+    /// guess `fw.guess` when `use_guess`, else from the centre or the axes), oriented away
+    /// from the centre. Returns its index.
+    fn push_facet(&mut self, use_guess: bool) -> u32 {
         let d = self.d;
+        let Engine {
+            vx,
+            fw,
+            center,
+            fverts,
+            fnbr,
+            fnormal,
+            facets,
+            mark,
+            target,
+            keyed,
+            ..
+        } = self;
+        let FacetWork {
+            basis,
+            tmp,
+            normal,
+            aux,
+            verts,
+            nbr,
+            guess,
+        } = fw;
+        let vert = |i: u32| &vx[i as usize * d..(i as usize + 1) * d];
         // Orthonormal basis of the differences to the first vertex.
-        let v0 = self.vertex(verts[0]).to_vec();
-        let mut basis: Vec<Vec<f64>> = Vec::with_capacity(d - 1);
+        let v0 = vert(verts[0]);
+        basis.clear();
         for &v in &verts[1..] {
-            let diff: Vec<f64> = self.vertex(v).iter().zip(&v0).map(|(a, b)| a - b).collect();
-            let r = orthogonalize(&diff, &basis);
-            let n = dot(&r, &r).sqrt();
+            tmp.clear();
+            tmp.extend(vert(v).iter().zip(v0).map(|(a, b)| a - b));
+            orthogonalize(tmp, basis, d);
+            let n = dot(tmp, tmp).sqrt();
             if n > 0.0 {
-                basis.push(r.iter().map(|x| x / n).collect());
+                basis.extend(tmp.iter().map(|x| x / n));
             }
         }
         // Normal: a guess with the span projected out; fall back to coordinate axes.
-        let mut normal = Vec::new();
+        normal.clear();
         let mut best = -1.0;
-        let try_dir = |g: &[f64], normal: &mut Vec<f64>, best: &mut f64| {
-            let r = orthogonalize(g, &basis);
-            let n = dot(&r, &r).sqrt() / dot(g, g).sqrt().max(f64::MIN_POSITIVE);
-            if n > *best {
-                *best = n;
-                *normal = r;
-            }
-        };
-        if let Some(g) = guess {
-            try_dir(g, &mut normal, &mut best);
+        if use_guess {
+            try_dir(guess, basis, d, tmp, normal, &mut best);
         }
         if best < 0.5 {
-            let oc: Vec<f64> = v0.iter().zip(&self.center).map(|(a, b)| a - b).collect();
-            try_dir(&oc, &mut normal, &mut best);
+            aux.clear();
+            aux.extend(v0.iter().zip(center.iter()).map(|(a, b)| a - b));
+            try_dir(aux, basis, d, tmp, normal, &mut best);
         }
         if best < 0.5 {
             for j in 0..d {
-                let mut e = vec![0.0; d];
-                e[j] = 1.0;
-                try_dir(&e, &mut normal, &mut best);
+                aux.clear();
+                aux.resize(d, 0.0);
+                aux[j] = 1.0;
+                try_dir(aux, basis, d, tmp, normal, &mut best);
                 if best >= 0.5 {
                     break;
                 }
             }
         }
-        let n = dot(&normal, &normal).sqrt();
+        let n = dot(normal, normal).sqrt();
         if n > 0.0 {
             normal.iter_mut().for_each(|x| *x /= n);
         }
         // Orient away from the centre.
-        let side = dot(&normal, &v0) - dot(&normal, &self.center);
+        let side = dot(normal, v0) - dot(normal, center);
         if side < 0.0 {
             normal.iter_mut().for_each(|x| *x = -*x);
         }
         let mut b_min = f64::INFINITY;
         let mut b_max = f64::NEG_INFINITY;
-        for &v in &verts {
-            let o = dot(&normal, self.vertex(v));
+        for &v in verts.iter() {
+            let o = dot(normal, vert(v));
             b_min = b_min.min(o);
             b_max = b_max.max(o);
         }
-        let key = if self.keyed {
-            ratio(b_min, self.target.h(&normal))
+        let key = if *keyed {
+            ratio(b_min, target.h(normal))
         } else {
             0.0
         };
-        Facet {
-            verts,
-            nbr,
-            normal,
+        let id = facets.len() as u32;
+        fverts.extend_from_slice(verts);
+        fnbr.extend_from_slice(nbr);
+        fnormal.extend_from_slice(normal);
+        facets.push(Facet {
             b_min,
             b_max,
             key,
             alive: true,
-        }
+        });
+        mark.push(0);
+        id
     }
 
-    /// Beneath–beyond insertion of vertex `s` seen from facet `start`. Returns the new
-    /// facets.
-    fn insert(&mut self, s: u32, start: u32) -> Vec<u32> {
+    /// True when the ridge of facet `g` opposite position `j` equals the ridge of `h`
+    /// opposite `k` (both facets contain `s`).
+    fn same_ridge(&self, g: u32, j: u32, h: u32, k: u32, s: u32) -> bool {
+        let vg = self.verts(g);
+        let vh = self.verts(h);
+        let out = vh[k as usize];
+        vg.iter()
+            .enumerate()
+            .all(|(m, &v)| m == j as usize || v == s || (v != out && vh.contains(&v)))
+    }
+
+    /// Beneath–beyond insertion of vertex `s` seen from facet `start`.
+    fn insert(&mut self, s: u32, start: u32) {
+        let d = self.d;
         let eps = FACET_EPS * self.scale;
         self.stamp = self.stamp.wrapping_add(2);
         if self.stamp < 2 {
@@ -675,83 +819,103 @@ impl<'a> Engine<'a> {
         }
         let vis = self.stamp; // visible
         let non = self.stamp + 1; // checked, not visible
-        let sp = self.vertex(s).to_vec();
-        let mut stack = vec![start];
+        let mut w = std::mem::take(&mut self.iw);
+        w.point.clear();
+        w.point.extend_from_slice(self.vertex(s));
+        w.stack.clear();
+        w.stack.push(start);
         self.mark[start as usize] = vis;
-        let mut visible = vec![start];
-        let mut horizon: Vec<(u32, usize)> = Vec::new();
-        while let Some(f) = stack.pop() {
-            for i in 0..self.d {
-                let n = self.facets[f as usize].nbr[i];
+        w.visible.clear();
+        w.visible.push(start);
+        w.horizon.clear();
+        while let Some(f) = w.stack.pop() {
+            for i in 0..d {
+                let n = self.fnbr[f as usize * d + i];
                 let m = self.mark[n as usize];
                 if m == vis {
                     continue;
                 }
                 if m != non {
-                    let fac = &self.facets[n as usize];
-                    if dot(&fac.normal, &sp) - fac.b_max > eps {
+                    if dot(self.normal(n), &w.point) - self.facets[n as usize].b_max > eps {
                         self.mark[n as usize] = vis;
-                        visible.push(n);
-                        stack.push(n);
+                        w.visible.push(n);
+                        w.stack.push(n);
                         continue;
                     }
                     self.mark[n as usize] = non;
                 }
-                horizon.push((f, i));
+                w.horizon.push((f, i));
             }
         }
-        for &f in &visible {
+        for &f in &w.visible {
             self.facets[f as usize].alive = false;
         }
-        let mut new = Vec::with_capacity(horizon.len());
-        for &(f, i) in &horizon {
-            let fac = &self.facets[f as usize];
-            let mut verts = fac.verts.clone();
-            verts[i] = s;
-            let n = fac.nbr[i];
-            let mut nbr = vec![u32::MAX; self.d];
-            nbr[i] = n;
-            let guess = fac.normal.clone();
-            let g = self.make_facet(verts, nbr, Some(&guess));
-            let id = self.facets.len() as u32;
-            self.facets.push(g);
-            self.mark.push(0);
+        w.new.clear();
+        for &(f, i) in &w.horizon {
+            let fo = f as usize * d;
+            let n = self.fnbr[fo + i];
+            self.fw.verts.clear();
+            self.fw.verts.extend_from_slice(&self.fverts[fo..fo + d]);
+            self.fw.verts[i] = s;
+            self.fw.nbr.clear();
+            self.fw.nbr.resize(d, u32::MAX);
+            self.fw.nbr[i] = n;
+            self.fw.guess.clear();
+            self.fw.guess.extend_from_slice(&self.fnormal[fo..fo + d]);
+            let id = self.push_facet(true);
             // Re-point the outside neighbour.
-            if let Some(j) = self.facets[n as usize].nbr.iter().position(|&x| x == f) {
-                self.facets[n as usize].nbr[j] = id;
+            let no = n as usize * d;
+            if let Some(j) = self.fnbr[no..no + d].iter().position(|&x| x == f) {
+                self.fnbr[no + j] = id;
             }
-            new.push(id);
+            w.new.push(id);
         }
-        // Connect the new facets to each other across ridges through `s`.
-        let mut open: HashMap<Vec<u32>, (u32, usize)> = HashMap::with_capacity(new.len() * 2);
-        for &g in &new {
-            let verts = self.facets[g as usize].verts.clone();
-            for j in 0..self.d {
-                if verts[j] == s {
+        // Connect the new facets to each other across ridges through `s`: sort the
+        // ridges by the hash of their vertex sets and match equal sets within a run.
+        w.ridges.clear();
+        let hs = mix(s);
+        for &g in &w.new {
+            let vs = self.verts(g);
+            let total = vs.iter().fold(0u64, |a, &v| a.wrapping_add(mix(v)));
+            for (j, &v) in vs.iter().enumerate() {
+                if v != s {
+                    let h = total.wrapping_sub(mix(v)).wrapping_sub(hs);
+                    w.ridges.push((h, g, j as u32));
+                }
+            }
+        }
+        w.ridges.sort_unstable();
+        let mut a = 0;
+        while a < w.ridges.len() {
+            let mut b = a + 1;
+            while b < w.ridges.len() && w.ridges[b].0 == w.ridges[a].0 {
+                b += 1;
+            }
+            for p in a..b {
+                let (_, g, j) = w.ridges[p];
+                if g == u32::MAX {
                     continue;
                 }
-                let mut key: Vec<u32> = verts
-                    .iter()
-                    .enumerate()
-                    .filter(|&(k, &v)| k != j && v != s)
-                    .map(|(_, &v)| v)
-                    .collect();
-                key.sort_unstable();
-                if let Some((h, k)) = open.remove(&key) {
-                    self.facets[g as usize].nbr[j] = h;
-                    self.facets[h as usize].nbr[k] = g;
-                } else {
-                    open.insert(key, (g, j));
+                for q in p + 1..b {
+                    let (_, h, k) = w.ridges[q];
+                    if h != u32::MAX && self.same_ridge(g, j, h, k, s) {
+                        self.fnbr[g as usize * d + j as usize] = h;
+                        self.fnbr[h as usize * d + k as usize] = g;
+                        w.ridges[p].1 = u32::MAX;
+                        w.ridges[q].1 = u32::MAX;
+                        break;
+                    }
                 }
             }
+            a = b;
         }
-        for &g in &new {
+        for &g in &w.new {
             let f = &self.facets[g as usize];
             // Expansion: keyed by b/h_L(a); enclosing the origin: by the offset b.
             let k = if self.keyed { f.key } else { f.b_min };
             self.heap.push(HeapItem(k, g));
         }
-        new
+        self.iw = w;
     }
 
     /// Phase 2: grow Q until the origin is strictly inside. Returns `Some(separating)`
@@ -773,19 +937,20 @@ impl<'a> Engine<'a> {
                 // The smallest offset is positive: the origin is strictly inside Q.
                 return None;
             }
-            let a = self.facets[f as usize].normal.clone();
-            let (h, s) = self.query(&a);
+            let (h, s) = self.query_normal(f);
+            let a = || self.normal(f).to_vec();
             if h <= 2.0 * ceps {
-                return Some(Some(a));
+                return Some(Some(a()));
             }
             if self.queries > max_iter || self.facets.len() > MAX_FACETS {
                 // Give up proving closure: report no closure along the best direction.
-                return Some(Some(a));
+                return Some(Some(a()));
             }
-            let fac = &self.facets[f as usize];
-            if dot(&fac.normal, self.vertex(s)) - fac.b_max <= FACET_EPS * self.scale {
+            if dot(self.normal(f), self.vertex(s)) - self.facets[f as usize].b_max
+                <= FACET_EPS * self.scale
+            {
                 // Numerically stuck on a facet through (almost) the origin.
-                return Some(Some(a));
+                return Some(Some(a()));
             }
             self.insert(s, f);
         }
@@ -797,11 +962,15 @@ impl<'a> Engine<'a> {
         threshold: Option<f64>,
         collect: Option<(f64, usize)>,
     ) -> (EngineResult, Vec<DVector<f64>>) {
+        let d = self.d;
         self.keyed = true;
         self.heap.clear();
         for i in 0..self.facets.len() {
             if self.facets[i].alive {
-                let k = ratio(self.facets[i].b_min, self.target.h(&self.facets[i].normal));
+                let k = ratio(
+                    self.facets[i].b_min,
+                    self.target.h(&self.fnormal[i * d..(i + 1) * d]),
+                );
                 self.facets[i].key = k;
                 self.heap.push(HeapItem(k, i as u32));
             }
@@ -822,9 +991,8 @@ impl<'a> Engine<'a> {
                 last = Some((f, f64::NAN));
                 break;
             }
-            let a = self.facets[f as usize].normal.clone();
-            let hl = self.target.h(&a);
-            let (h, s) = self.query(&a);
+            let hl = self.target.h(self.normal(f));
+            let (h, s) = self.query_normal(f);
             upper = upper.min(ratio(h, hl));
             let excess = h - self.facets[f as usize].b_max;
             if excess <= eps {
@@ -855,13 +1023,12 @@ impl<'a> Engine<'a> {
             };
             return (r, Vec::new());
         };
-        let fac = &self.facets[f as usize];
-        let lower = fac.key;
-        let mut support: Vec<usize> = fac
-            .verts
+        let lower = self.facets[f as usize].key;
+        let mut support: Vec<usize> = self
+            .verts(f)
             .iter()
             .flat_map(|&v| {
-                self.labels[v as usize]
+                self.labels[self.loff[v as usize]..self.loff[v as usize + 1]]
                     .iter()
                     .map(|&i| self.set.original[i as usize])
             })
@@ -869,11 +1036,15 @@ impl<'a> Engine<'a> {
         support.sort_unstable();
         support.dedup();
         let facet = EngineFacet {
-            normal: DVector::from_vec(fac.normal.clone()),
-            offset: if confirmed { h } else { fac.b_min },
+            normal: DVector::from_column_slice(self.normal(f)),
+            offset: if confirmed {
+                h
+            } else {
+                self.facets[f as usize].b_min
+            },
             support_points: support,
-            vertices: fac
-                .verts
+            vertices: self
+                .verts(f)
                 .iter()
                 .map(|&v| DVector::from_column_slice(self.vertex(v)))
                 .collect(),
@@ -891,7 +1062,7 @@ impl<'a> Engine<'a> {
             near = fs
                 .into_iter()
                 .take(max)
-                .map(|(_, i)| DVector::from_vec(self.facets[i].normal.clone()))
+                .map(|(_, i)| DVector::from_column_slice(self.normal(i as u32)))
                 .collect();
         }
         let r = EngineResult {
@@ -906,27 +1077,26 @@ impl<'a> Engine<'a> {
     }
 }
 
-/// `v` with its components along the orthonormal `basis` removed (twice, for accuracy).
-fn orthogonalize(v: &[f64], basis: &[Vec<f64>]) -> Vec<f64> {
-    let mut r = v.to_vec();
+/// Removes from `r` its components along the rows of the flat orthonormal `basis` (`d`
+/// per row), twice, for accuracy.
+fn orthogonalize(r: &mut [f64], basis: &[f64], d: usize) {
     for _ in 0..2 {
-        for b in basis {
-            let c = dot(&r, b);
+        for b in basis.chunks_exact(d) {
+            let c = dot(r, b);
             r.iter_mut().zip(b).for_each(|(x, y)| *x -= c * y);
         }
     }
-    r
 }
 
-/// A unit vector orthogonal to the orthonormal `basis` (the coordinate axis with the
+/// A unit vector orthogonal to the flat orthonormal `basis` (the coordinate axis with the
 /// largest residual, orthogonalized).
-fn complement_direction(basis: &[Vec<f64>], d: usize) -> Vec<f64> {
+fn complement_direction(basis: &[f64], d: usize) -> Vec<f64> {
     let mut best = Vec::new();
     let mut bn = -1.0;
     for j in 0..d {
-        let mut e = vec![0.0; d];
-        e[j] = 1.0;
-        let r = orthogonalize(&e, basis);
+        let mut r = vec![0.0; d];
+        r[j] = 1.0;
+        orthogonalize(&mut r, basis, d);
         let n = dot(&r, &r).sqrt();
         if n > bn + 1e-12 {
             bn = n;

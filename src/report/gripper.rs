@@ -1,12 +1,50 @@
 //! The gripper program of a plan: acquisition of the gripped part by Algorithm 1 and its
 //! placement at the planned pose (`program.ngc`), with the figures the report draws.
+//!
+//! # Frames and units
+//! - The **work frame** of the program is the layout's table frame in millimetres: X/Y as
+//!   in `layout.json` (× 1000), Z = 0 on the table top.
+//! - The part waits at the **pick site** resting as it rests in the layout, but with its
+//!   yaw taken out (its axes parallel to the table's): its origin at the job's
+//!   `gripper.pick` X/Y and at the height it has in the layout. The gripper works in this
+//!   *pick frame*; its cross-section at the jaw height is the planar part of Algorithm 1.
+//! - The **placement** moves the part origin to the layout's X/Y/Z and turns it by the
+//!   layout's yaw (C = acquired jaw orientation + yaw).
+//! - Job lengths are in `mechanics.units`, the layout in metres, the gripper in millimetres.
 
+use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::doc::job::JobDoc;
-use crate::doc::layout::GripperResult;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
+
+use crate::doc::job::{BodyRef, Direction, GripperSpec, JobDoc};
+use crate::doc::layout::{GripperResult, GripperTraceRow, LayoutPart};
 use crate::fixture::plan::Plan;
-use crate::Result;
+use crate::gripper::diameter::DiameterFunction;
+use crate::gripper::parallel_jaw::{
+    start_width, GripperConfig, DEFAULT_BEAM_SPACING, DEFAULT_JAW_LENGTH,
+};
+use crate::gripper::program::{
+    gripper_program, num, IoMap, PickSite, PlaceTarget, ProgramSettings,
+};
+use crate::part::TriMesh;
+use crate::{Error, Result};
+
+/// Millimetres per metre (the layout is in metres, the gripper program in millimetres).
+pub const MM_PER_M: f64 = 1000.0;
+/// Default largest jaw opening as a multiple of the part's largest width at the jaw height.
+pub const DEFAULT_OPENING_FACTOR: f64 = 1.5;
+/// Default clearance (mm) of the held part's bottom over the part's own top at the safe
+/// height.
+pub const SAFE_CLEARANCE_MM: f64 = 20.0;
+/// Samples of the diameter function over [0°, 180°) in the layout (every half degree).
+pub const DIAMETER_SAMPLES: usize = 360;
+/// Control ticks per beam spacing: a translation or a closing moves D / this per tick.
+pub const TICKS_PER_BEAM_SPACING: f64 = 20.0;
+/// Lengths in the layout are rounded to 1 / this (metres), as the planner rounds them.
+const LENGTH_STEPS: f64 = 1e12;
+/// Angles in the layout are rounded to 1 / this (degrees).
+const ANGLE_STEPS: f64 = 1e9;
 
 /// The program text and its summary for the job's `[gripper]`, or `None` when the plan
 /// has no pose to place the part in (infeasible).
@@ -15,6 +53,390 @@ pub fn gripper_outputs(
     job: &JobDoc,
     job_file: &Path,
 ) -> Result<Option<(String, GripperResult)>> {
-    let _ = (p, job, job_file);
-    Ok(None)
+    let Some(spec) = &job.gripper else {
+        return Err(Error::input(
+            job_file,
+            "outputs.files",
+            "program.ngc needs a [gripper] section",
+        )
+        .with_hint("add a [gripper] section or leave program.ngc out of outputs.files"));
+    };
+    if !p.feasible {
+        return Ok(None);
+    }
+    let units = job.mechanics.units;
+    let unit_name = serde_json::to_value(units)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
+    let mm_per_job = units.metres() * MM_PER_M;
+    let bad = |field: &str, msg: String, hint: String| {
+        Error::input(job_file, format!("gripper.{field}"), msg).with_hint(hint)
+    };
+    let in_job = |mm: f64| format!("{} {unit_name}", short(mm / mm_per_job));
+
+    let lp = gripped_part(p, spec, job_file)?;
+    let pose = &lp.pose;
+    let origin = Vector3::from(pose.xyz);
+    let yaw = pose.rpy[2];
+
+    // The part at the pick site: yaw removed, origin over the work origin, same height.
+    let unyaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -yaw);
+    let shift = unyaw * (-origin) + Vector3::new(0.0, 0.0, origin.z);
+    let to_pick = Isometry3::from_parts(Translation3::from(shift), unyaw);
+    let meshes: Vec<TriMesh> = lp
+        .bodies
+        .iter()
+        .filter_map(|&b| p.world_meshes.get(b))
+        .map(|m| m.transformed(&to_pick))
+        .collect();
+    let (lo, hi) = height_range(&meshes).ok_or_else(|| {
+        Error::input(
+            job_file,
+            "gripper.part",
+            format!("part `{}` has no geometry", lp.id),
+        )
+    })?;
+
+    // The cross-section at the jaw height.
+    let jaw_z = match spec.jaw_height {
+        Some(h) => h * mm_per_job / MM_PER_M,
+        None => 0.5 * (lo + hi),
+    };
+    let span = format!(
+        "the part spans {} .. {} above the table as it rests",
+        in_job(lo * MM_PER_M),
+        in_job(hi * MM_PER_M)
+    );
+    if !(jaw_z > lo && jaw_z < hi) {
+        return Err(bad(
+            "jaw_height",
+            format!(
+                "is {}: the jaws would not reach the part ({span})",
+                in_job(jaw_z * MM_PER_M)
+            ),
+            "leave it out (the middle of the part's height) or give a height inside the part"
+                .into(),
+        ));
+    }
+    let section = meshes
+        .iter()
+        .flat_map(|m| m.cross_section(jaw_z))
+        .max_by(|a, b| a.area().total_cmp(&b.area()))
+        .ok_or_else(|| {
+            bad(
+                "jaw_height",
+                format!(
+                    "the plane {} above the table does not cut part `{}` in a closed outline ({span})",
+                    in_job(jaw_z * MM_PER_M),
+                    lp.id
+                ),
+                "choose a height where the part has a solid cross-section".into(),
+            )
+        })?;
+    let mm: Vec<Vector2<f64>> = section.vertices().iter().map(|v| v * MM_PER_M).collect();
+    let diam = DiameterFunction::new(&mm).ok_or_else(|| {
+        bad(
+            "jaw_height",
+            "the cross-section there has no area".into(),
+            "choose another height".into(),
+        )
+    })?;
+    let dmax = diam
+        .local_maxima()
+        .iter()
+        .map(|c| c.value)
+        .fold(0.0, f64::max);
+
+    // The gripper.
+    let beam_spacing = spec
+        .beam_spacing
+        .map_or(DEFAULT_BEAM_SPACING, |b| b * mm_per_job);
+    let mut cfg = GripperConfig {
+        beam_spacing,
+        linear_step: beam_spacing / TICKS_PER_BEAM_SPACING,
+        ..GripperConfig::default()
+    };
+    let need = start_width(dmax, &cfg);
+    // Jaws long enough for their beams to span the part in every orientation; defaults
+    // rounded up to whole micrometres.
+    let up = |mm: f64| (mm * MM_PER_M).ceil() / MM_PER_M;
+    cfg.jaw_length = DEFAULT_JAW_LENGTH.max(up(need));
+    cfg.max_width = spec
+        .jaw_max_width
+        .map_or(up((DEFAULT_OPENING_FACTOR * dmax).max(need)), |w| {
+            w * mm_per_job
+        });
+    if let Some((field, msg)) = cfg.problems().into_iter().next() {
+        let field = if field == "max_width" {
+            "jaw_max_width"
+        } else {
+            field
+        };
+        return Err(bad(
+            field,
+            msg,
+            "give a positive size in mechanics.units".into(),
+        ));
+    }
+    if cfg.max_width < need {
+        return Err(bad(
+            "jaw_max_width",
+            format!(
+                "is {}: part `{}` is up to {} wide at the jaw height, and with both jaws' beams the jaws must open to {}",
+                in_job(cfg.max_width),
+                lp.id,
+                in_job(dmax),
+                in_job(need)
+            ),
+            format!(
+                "leave it out (1.5 × the part's width) or give at least {}",
+                in_job(need)
+            ),
+        ));
+    }
+    let io = IoMap::default()
+        .with_overrides(&spec.io)
+        .map_err(|problems| {
+            let first = &problems[0];
+            let more: Vec<String> = problems[1..]
+                .iter()
+                .map(|q| format!("{}: {}", q.place, q.message))
+                .collect();
+            let message = if more.is_empty() {
+                first.message.clone()
+            } else {
+                format!("{} (also {})", first.message, more.join("; "))
+            };
+            Error::input(job_file, first.place.clone(), message).with_hint(format!(
+                "signals are {}; lines 0–{}",
+                IoMap::NAMES.join(", "),
+                crate::gripper::program::MAX_IO_INDEX
+            ))
+        })?;
+
+    // Heights (mm above the table) and the pick site.
+    let top = hi * MM_PER_M;
+    let safe_z = match spec.safe_height {
+        Some(h) => h * mm_per_job,
+        None => top + (jaw_z - lo) * MM_PER_M + SAFE_CLEARANCE_MM,
+    };
+    if safe_z <= top {
+        return Err(bad(
+            "safe_height",
+            format!(
+                "is {}, not above the top of the part at {}",
+                in_job(safe_z),
+                in_job(top)
+            ),
+            "leave it out (clear of the part when held) or give a greater height".into(),
+        ));
+    }
+    let pick_xy = spec.pick.unwrap_or([0.0, 0.0]);
+    let pick = PickSite {
+        x: pick_xy[0] * mm_per_job,
+        y: pick_xy[1] * mm_per_job,
+        z: origin.z * MM_PER_M,
+    };
+    let place = PlaceTarget {
+        x: origin.x,
+        y: origin.y,
+        orientation_deg: clean(yaw.to_degrees(), ANGLE_STEPS),
+        z: origin.z,
+    };
+    let grip_height = (jaw_z - origin.z) * MM_PER_M;
+    let direction = match spec.direction {
+        Direction::Ccw => 1.0,
+        Direction::Cw => -1.0,
+    };
+    let tilted = pose.rpy[0] != 0.0 || pose.rpy[1] != 0.0;
+    let mut notes = vec![
+        format!(
+            "Part {}: gripped at its cross-section {} mm above the table, {} mm above the part origin.",
+            lp.id,
+            num(jaw_z * MM_PER_M),
+            num(grip_height)
+        ),
+        format!(
+            "Pick site: the part origin at X{} Y{} Z{}, resting as in the layout with its axes parallel to the table's{}.",
+            num(pick.x),
+            num(pick.y),
+            num(pick.z),
+            if tilted { " (turned onto its resting face)" } else { "" }
+        ),
+        format!(
+            "Placement target: the pose of part {} in layout.json, origin and yaw.",
+            lp.id
+        ),
+    ];
+    if !tilted {
+        let io_args: String = spec
+            .io
+            .iter()
+            .map(|(name, line)| format!(" --io {name}={line}"))
+            .collect();
+        notes.push(format!(
+            "Check: clampwise simulate program.ngc --part {} --section-z {} --beam-spacing {} --max-width {} --jaw-length {} --pick {},{}{io_args}",
+            lp.source,
+            num(jaw_z - origin.z),
+            num(cfg.beam_spacing),
+            num(cfg.max_width),
+            num(cfg.jaw_length),
+            num(pick.x),
+            num(pick.y)
+        ));
+    }
+    let settings = ProgramSettings {
+        io,
+        safe_z,
+        grip_height,
+        pick,
+        part_name: lp.id.clone(),
+        notes,
+        ..ProgramSettings::default()
+    };
+    let gp = gripper_program(
+        &section,
+        MM_PER_M,
+        &cfg,
+        spec.theta0,
+        direction,
+        &settings,
+        Some(&place),
+    )?;
+    let result = summary(&gp.run, &diam, &cfg, &lp.id, spec, direction);
+    Ok(Some((gp.text, result)))
+}
+
+/// The layout part the gripper picks: `gripper.part` as a part id or a body index (the
+/// part owning that body), the first part by default.
+fn gripped_part<'a>(p: &'a Plan, spec: &GripperSpec, job_file: &Path) -> Result<&'a LayoutPart> {
+    let parts = &p.layout.parts;
+    let found = match &spec.part {
+        None => parts.first(),
+        Some(BodyRef::Id(id)) => parts.iter().find(|lp| &lp.id == id),
+        Some(BodyRef::Index(i)) => parts.iter().find(|lp| lp.bodies.contains(i)),
+    };
+    found.ok_or_else(|| {
+        let ids: Vec<&str> = parts.iter().map(|lp| lp.id.as_str()).collect();
+        Error::input(job_file, "gripper.part", "names no part of the layout")
+            .with_hint(format!("parts are: {}", ids.join(", ")))
+    })
+}
+
+/// Lowest and highest z of the meshes.
+fn height_range(meshes: &[TriMesh]) -> Option<(f64, f64)> {
+    meshes
+        .iter()
+        .filter_map(TriMesh::bounding_box)
+        .map(|(a, b)| (a.z, b.z))
+        .reduce(|x, y| (x.0.min(y.0), x.1.max(y.1)))
+}
+
+/// The layout's gripper section from the direct run (work coordinates) and the exact
+/// diameter function.
+fn summary(
+    run: &crate::gripper::parallel_jaw::Run,
+    diam: &DiameterFunction,
+    cfg: &GripperConfig,
+    part: &str,
+    spec: &GripperSpec,
+    direction: f64,
+) -> GripperResult {
+    let m = |mm: f64| clean(mm / MM_PER_M, LENGTH_STEPS);
+    let deg = |d: f64| clean(d, ANGLE_STEPS);
+    let fp = run.final_pose;
+    let final_deg = wrap_deg(fp.c);
+    let half_turn: Vec<[f64; 2]> = (0..DIAMETER_SAMPLES)
+        .map(|i| {
+            let t = PI * i as f64 / DIAMETER_SAMPLES as f64;
+            [deg(t.to_degrees()), m(diam.eval(t))]
+        })
+        .collect();
+    let crit = |cs: Vec<crate::gripper::diameter::Critical>| -> Vec<[f64; 2]> {
+        cs.into_iter()
+            .filter(|c| c.theta < PI)
+            .map(|c| [deg(c.theta.to_degrees()), m(c.value)])
+            .collect()
+    };
+    // Thm 5.1.1: the valley of height D12 around the minimum the search reaches from θ0,
+    // shifted by half turns (d has period π) next to the final orientation.
+    let h = cfg.d12();
+    let walk = diam.walk(spec.theta0.to_radians(), direction, h);
+    let (lo, hi) = diam.valley(walk.minimum, h);
+    let (lo, hi) = (lo.to_degrees(), hi.to_degrees());
+    let k = ((final_deg - 0.5 * (lo + hi)) / 180.0).round();
+    let valley = [deg(lo + 180.0 * k), deg(hi + 180.0 * k)];
+    GripperResult {
+        program: "program.ngc".into(),
+        part: part.to_string(),
+        final_orientation_deg: deg(final_deg),
+        width: m(fp.w),
+        theta0_deg: spec.theta0,
+        direction: match spec.direction {
+            Direction::Ccw => "ccw".into(),
+            Direction::Cw => "cw".into(),
+        },
+        transitions: run.transitions.len(),
+        diameter: half_turn,
+        minima: crit(diam.local_minima()),
+        maxima: crit(diam.local_maxima()),
+        valley_deg: Some(valley),
+        trace: run
+            .transitions
+            .iter()
+            .map(|t| GripperTraceRow {
+                x: m(t.x),
+                y: m(t.y),
+                orientation_deg: deg(t.c),
+                width: m(t.w),
+                state: t.state,
+            })
+            .collect(),
+    }
+}
+
+/// An angle in degrees in [0, 360).
+fn wrap_deg(c: f64) -> f64 {
+    let w = c.rem_euclid(360.0);
+    if w >= 360.0 - 1.0 / ANGLE_STEPS {
+        0.0
+    } else {
+        w
+    }
+}
+
+/// `x` rounded to a multiple of 1 / `steps`, never −0 (deterministic text).
+fn clean(x: f64, steps: f64) -> f64 {
+    let r = (x * steps).round() / steps;
+    if r == 0.0 || !r.is_finite() {
+        0.0
+    } else {
+        r
+    }
+}
+
+/// A number for a message: at most six decimals, trailing zeros dropped.
+fn short(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounding_and_wrapping() {
+        assert_eq!(clean(-1e-15, LENGTH_STEPS), 0.0);
+        assert_eq!(wrap_deg(-90.0), 270.0);
+        assert_eq!(wrap_deg(360.0 - 1e-12), 0.0);
+        assert_eq!(short(12.5), "12.5");
+        assert_eq!(short(-0.0000001), "0");
+    }
 }

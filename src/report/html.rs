@@ -382,7 +382,12 @@ impl Context {
     }
 }
 
-fn load_part(l: &LayoutDoc, id: &str, file: FileCheck, job: Option<&(JobDoc, PathBuf)>) -> PartInfo {
+fn load_part(
+    l: &LayoutDoc,
+    id: &str,
+    file: FileCheck,
+    job: Option<&(JobDoc, PathBuf)>,
+) -> PartInfo {
     let mut info = PartInfo {
         file,
         kind: "",
@@ -443,9 +448,10 @@ fn load_part(l: &LayoutDoc, id: &str, file: FileCheck, job: Option<&(JobDoc, Pat
                 info.units = loaded.input_units.to_string();
                 info.warnings = loaded.assembly.warnings.clone();
                 for b in loaded.assembly.bodies {
-                    let bbox = b.mesh.bounding_box().map(|(lo, hi)| {
-                        ([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z])
-                    });
+                    let bbox = b
+                        .mesh
+                        .bounding_box()
+                        .map(|(lo, hi)| ([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z]));
                     info.bodies.push(BodyInfo {
                         name: b.name.clone(),
                         geometry: serde_json::to_value(b.geometry)
@@ -455,7 +461,11 @@ fn load_part(l: &LayoutDoc, id: &str, file: FileCheck, job: Option<&(JobDoc, Pat
                         vertices: b.mesh.vertices.len(),
                         faces: b.mesh.triangles.len(),
                         volume: b.volume,
-                        center_of_mass: [b.center_of_mass.x, b.center_of_mass.y, b.center_of_mass.z],
+                        center_of_mass: [
+                            b.center_of_mass.x,
+                            b.center_of_mass.y,
+                            b.center_of_mass.z,
+                        ],
                         bbox,
                         characteristic_length: b.characteristic_length,
                         watertight: b.watertight,
@@ -512,7 +522,19 @@ pub fn inline_svg(text: &str) -> Option<String> {
             }
         }
     }
-    Some(s.to_string())
+    Some(prefix_ids(s))
+}
+
+/// Prefix of the ids inside the inlined drawing, so they cannot clash with the report's
+/// own (`layout.svg` has groups called `parts`, `contacts`, …).
+pub const DRAWING_ID_PREFIX: &str = "drawing-";
+
+/// The drawing with every `id` and fragment reference prefixed by [`DRAWING_ID_PREFIX`].
+fn prefix_ids(svg_text: &str) -> String {
+    svg_text
+        .replace(" id=\"", &format!(" id=\"{DRAWING_ID_PREFIX}"))
+        .replace("url(#", &format!("url(#{DRAWING_ID_PREFIX}"))
+        .replace("href=\"#", &format!("href=\"#{DRAWING_ID_PREFIX}"))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -598,7 +620,12 @@ pub fn force_budget(l: &LayoutDoc) -> Option<(f64, String)> {
     let mut best: Option<(f64, String)> = None;
     for e in &l.elements {
         let Some(r) = e.rated_force else { continue };
-        let n = l.contacts.iter().filter(|c| c.source == e.id).count().max(1);
+        let n = l
+            .contacts
+            .iter()
+            .filter(|c| c.source == e.id)
+            .count()
+            .max(1);
         let f = match q.force_model {
             ForceModelName::Sum | ForceModelName::Groups => r,
             ForceModelName::Max => r / n as f64,
@@ -801,7 +828,10 @@ fn summary(h: &mut String, l: &LayoutDoc, ctx: &Context) {
     for e in &l.elements {
         *kinds.entry(e.kind.as_str()).or_default() += 1;
     }
-    let kinds_s: Vec<String> = kinds.iter().map(|(k, n)| format!("{n} × {}", esc(k))).collect();
+    let kinds_s: Vec<String> = kinds
+        .iter()
+        .map(|(k, n)| format!("{n} × {}", esc(k)))
+        .collect();
     let _ = write!(
         h,
         "<tr><th>Elements</th><td><span id=\"element-count\" data-value=\"{}\">{}</span>{}</td></tr>",
@@ -809,12 +839,20 @@ fn summary(h: &mut String, l: &LayoutDoc, ctx: &Context) {
         l.elements.len(),
         if kinds_s.is_empty() { String::new() } else { format!(": {}", kinds_s.join(", ")) }
     );
-    let dropped: Vec<String> = l.dropped.iter().map(|(k, v)| format!("{v} {}", esc(k))).collect();
+    let dropped: Vec<String> = l
+        .dropped
+        .iter()
+        .map(|(k, v)| format!("{v} {}", esc(k)))
+        .collect();
     let _ = write!(
         h,
         "<tr><th>Candidates</th><td>{} considered; dropped: {}</td></tr>",
         l.candidates,
-        if dropped.is_empty() { "none".to_string() } else { dropped.join(", ") }
+        if dropped.is_empty() {
+            "none".to_string()
+        } else {
+            dropped.join(", ")
+        }
     );
     if let Some(loc) = &l.locating {
         let _ = write!(
@@ -836,7 +874,7 @@ fn summary(h: &mut String, l: &LayoutDoc, ctx: &Context) {
                 h,
                 "<div class=\"headline infeasible\"><p><b>This layout does not immobilize the parts.</b> {}</p>{}</div>",
                 esc(l.reason.as_deref().unwrap_or("")),
-                q.map(|q| format!("<p>Best quality reached: {} ({} measure).</p>", esc(&num(q.value)), esc(q.measure.name()))).unwrap_or_default()
+                q.as_ref().map(|q| format!("<p>Best quality reached: {} ({} measure).</p>", esc(&num(q.value)), esc(q.measure.name()))).unwrap_or_default()
             );
         }
     }
@@ -1009,7 +1047,7 @@ fn drawing(h: &mut String, l: &LayoutDoc, ctx: &Context) {
         Some(s) => s.clone(),
         None => svg::write_svg(&fallback_svg(l, ctx))
             .split_once("<svg")
-            .map(|(_, rest)| format!("<svg{rest}"))
+            .map(|(_, rest)| prefix_ids(&format!("<svg{rest}")))
             .unwrap_or_default(),
     };
     let _ = write!(
@@ -1240,7 +1278,10 @@ fn forces(h: &mut String, l: &LayoutDoc) {
             h,
             "<h3>Load case “{}”</h3><table><tr><th>Body</th>{}</tr>",
             esc(&ft.load),
-            comps.iter().map(|c| format!("<th>{c}</th>")).collect::<String>()
+            comps
+                .iter()
+                .map(|c| format!("<th>{c}</th>"))
+                .collect::<String>()
         );
         for (j, chunk) in ft.wrench.chunks(b).enumerate() {
             let _ = write!(
@@ -1332,7 +1373,11 @@ fn tradeoff(h: &mut String, l: &LayoutDoc) {
         let _ = write!(
             h,
             "<tr{}><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
-            if p[0] == chosen { " class=\"chosen\"" } else { "" },
+            if p[0] == chosen {
+                " class=\"chosen\""
+            } else {
+                ""
+            },
             p[0],
             num(p[1])
         );
@@ -1453,7 +1498,9 @@ fn wrench_panels(l: &LayoutDoc) -> std::result::Result<String, String> {
             }
         );
     } else {
-        s.push_str("<p class=\"warn\">The origin is not inside P: no force closure, no nearest facet.</p>");
+        s.push_str(
+            "<p class=\"warn\">The origin is not inside P: no force closure, no nearest facet.</p>",
+        );
     }
     let facet = res.facet.as_ref().filter(|_| res.closure);
     if let Some(f) = facet {
@@ -1580,7 +1627,13 @@ fn projection_svg(
         );
     }
     if let Some(f) = foot {
-        s.push_str(&c.dot(f, 4.0, "#b42318", "foot", "nearest point of the facet's plane"));
+        s.push_str(&c.dot(
+            f,
+            4.0,
+            "#b42318",
+            "foot",
+            "nearest point of the facet's plane",
+        ));
     }
     s.push_str(&c.dot([0.0, 0.0], 2.5, "#111", "origin", "origin"));
     s.push_str("</svg>");
@@ -1629,10 +1682,22 @@ fn gripper_section(h: &mut String, g: &GripperResult) {
         }
         s.push_str(&c.line(&dmm, "#0b5cad", 1.8));
         for m in &g.minima {
-            s.push_str(&c.dot([m[0].rem_euclid(180.0), m[1] * 1000.0], 4.5, "#1a7f37", "minimum", &format!("minimum {}° {} mm", num(m[0]), mm(m[1]))));
+            s.push_str(&c.dot(
+                [m[0].rem_euclid(180.0), m[1] * 1000.0],
+                4.5,
+                "#1a7f37",
+                "minimum",
+                &format!("minimum {}° {} mm", num(m[0]), mm(m[1])),
+            ));
         }
         for m in &g.maxima {
-            s.push_str(&c.dot([m[0].rem_euclid(180.0), m[1] * 1000.0], 4.5, "#b42318", "maximum", &format!("maximum {}° {} mm", num(m[0]), mm(m[1]))));
+            s.push_str(&c.dot(
+                [m[0].rem_euclid(180.0), m[1] * 1000.0],
+                4.5,
+                "#b42318",
+                "maximum",
+                &format!("maximum {}° {} mm", num(m[0]), mm(m[1])),
+            ));
         }
         let f = g.final_orientation_deg.rem_euclid(180.0);
         s.push_str(&c.line(&[[f, c.y.0], [f, c.y.1]], "#111", 1.2));
@@ -1666,8 +1731,20 @@ fn gripper_section(h: &mut String, g: &GripperResult) {
         .collect();
     let xr = (0.0, (n.max(2) - 1) as f64);
     for (id, title, ylab, pts, color) in [
-        ("trace-orientation", "Jaw orientation per transition", "orientation (°)", &ori, "#0b5cad"),
-        ("trace-width", "Jaw opening per transition", "opening (mm)", &wid, "#8a4b08"),
+        (
+            "trace-orientation",
+            "Jaw orientation per transition",
+            "orientation (°)",
+            &ori,
+            "#0b5cad",
+        ),
+        (
+            "trace-width",
+            "Jaw opening per transition",
+            "opening (mm)",
+            &wid,
+            "#8a4b08",
+        ),
     ] {
         let yr = plot::range_of(pts.iter().map(|p| p[1]));
         let c = Chart::new(640.0, 220.0, xr, yr).labels("transition", ylab);
@@ -1681,7 +1758,11 @@ fn gripper_section(h: &mut String, g: &GripperResult) {
             ));
         }
         s.push_str("</svg>");
-        let _ = write!(h, "<figure>{s}<figcaption>{}</figcaption></figure>", esc(title));
+        let _ = write!(
+            h,
+            "<figure>{s}<figcaption>{}</figcaption></figure>",
+            esc(title)
+        );
     }
     // The final orientation as a small diagram: the part's +x axis and the jaws.
     let a = g.final_orientation_deg.to_radians();
@@ -1734,7 +1815,11 @@ fn assumptions(h: &mut String, l: &LayoutDoc, ctx: &Context) {
     let _ = write!(
         h,
         "<tr><th>Friction model</th><td>{}</td></tr>",
-        esc(&if models_s.is_empty() { "no contacts".to_string() } else { models_s.join(", ") })
+        esc(&if models_s.is_empty() {
+            "no contacts".to_string()
+        } else {
+            models_s.join(", ")
+        })
     );
     if let Some(q) = &l.quality {
         let _ = write!(
@@ -1794,18 +1879,36 @@ fn assumptions(h: &mut String, l: &LayoutDoc, ctx: &Context) {
             "<tr><td><code>{}</code></td><td><code>{}</code></td><td class=\"{}\">{}</td></tr>",
             esc(&c.path),
             esc(c.recorded.as_deref().unwrap_or("")),
-            if c.ok() { "good" } else if c.found.is_some() { "bad" } else { "note" },
+            if c.ok() {
+                "good"
+            } else if c.found.is_some() {
+                "bad"
+            } else {
+                "note"
+            },
             esc(&c.status())
         );
     }
     h.push_str("</table>");
-    let outs: Vec<String> = l.outputs.iter().map(|o| format!("<code>{}</code>", esc(o))).collect();
+    let outs: Vec<String> = l
+        .outputs
+        .iter()
+        .map(|o| format!("<code>{}</code>", esc(o)))
+        .collect();
     let _ = write!(
         h,
         "<p class=\"note\">Outputs written with this layout: {}. Format {} ({}).</p>",
-        if outs.is_empty() { "—".into() } else { outs.join(", ") },
+        if outs.is_empty() {
+            "—".into()
+        } else {
+            outs.join(", ")
+        },
         esc(&l.format),
-        if l.format == LAYOUT_FORMAT { "this build's" } else { "not this build's" }
+        if l.format == LAYOUT_FORMAT {
+            "this build's"
+        } else {
+            "not this build's"
+        }
     );
     section_close(h);
 }
@@ -1889,9 +1992,18 @@ mod tests {
     fn gripper_and_tradeoff_are_drawn_when_present() {
         let mut l = sample();
         l.tradeoff = vec![
-            TradeoffPoint { elements: 2, quality: 0.01 },
-            TradeoffPoint { elements: 3, quality: 0.12 },
-            TradeoffPoint { elements: 4, quality: 0.15 },
+            TradeoffPoint {
+                elements: 2,
+                quality: 0.01,
+            },
+            TradeoffPoint {
+                elements: 3,
+                quality: 0.12,
+            },
+            TradeoffPoint {
+                elements: 4,
+                quality: 0.15,
+            },
         ];
         l.gripper = Some(GripperResult {
             program: "program.ngc".into(),
@@ -1901,21 +2013,43 @@ mod tests {
             theta0_deg: 10.0,
             direction: "ccw".into(),
             transitions: 2,
-            diameter: (0..180).map(|t| [t as f64, 0.05 + 0.03 * (t as f64).to_radians().sin().abs()]).collect(),
+            diameter: (0..180)
+                .map(|t| [t as f64, 0.05 + 0.03 * (t as f64).to_radians().sin().abs()])
+                .collect(),
             minima: vec![[0.0, 0.05]],
             maxima: vec![[90.0, 0.08]],
             valley_deg: Some([150.0, 30.0]),
             trace: vec![
-                GripperTraceRow { x: 0.1, y: 0.2, orientation_deg: 10.0, width: 0.08, state: 0 },
-                GripperTraceRow { x: 0.1, y: 0.2, orientation_deg: 0.0, width: 0.05, state: 8 },
+                GripperTraceRow {
+                    x: 0.1,
+                    y: 0.2,
+                    orientation_deg: 10.0,
+                    width: 0.08,
+                    state: 0,
+                },
+                GripperTraceRow {
+                    x: 0.1,
+                    y: 0.2,
+                    orientation_deg: 0.0,
+                    width: 0.05,
+                    state: 8,
+                },
             ],
         });
         let dir = tempfile::tempdir().expect("dir");
         let a = render(&l, dir.path()).expect("render");
         assert!(a.contains("id=\"tradeoff-chart\""));
-        assert_eq!(a.matches("class=\"chosen\"").count(), 2, "dot and table row");
+        assert_eq!(
+            a.matches("class=\"chosen\"").count(),
+            2,
+            "dot and table row"
+        );
         assert!(a.contains("id=\"diameter-chart\""));
-        assert_eq!(a.matches("class=\"valley\"").count(), 2, "a wrapped valley is two bands");
+        assert_eq!(
+            a.matches("class=\"valley\"").count(),
+            2,
+            "a wrapped valley is two bands"
+        );
         assert!(a.contains("id=\"trace-orientation\""));
         assert!(a.contains("program.ngc"));
     }

@@ -458,6 +458,32 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
             &CoverOptions::with_seed(seed),
         );
         assert!(f.found, "{f:?}");
+        // Every finger lies on a triangle of the part, pushing along its inward normal.
+        for (p, n) in &f.contacts {
+            let p = nalgebra::Point3::new(p[0], p[1], p[2]);
+            let n = Vector3::new(n[0], n[1], n[2]);
+            let on_face = (0..mesh.triangles.len()).any(|t| {
+                let [a, b, c] = mesh.triangle(t);
+                let cr = (b - a).cross(&(c - a));
+                let area2 = cr.norm();
+                if area2 <= 1e-12 {
+                    return false;
+                }
+                let inward = -cr / area2;
+                if (inward - n).norm() > 1e-9 || (p - a).dot(&inward).abs() > 1e-9 {
+                    return false;
+                }
+                // Barycentric coordinates of p, all in [0, 1].
+                let wa = (c - b).cross(&(p - b)).dot(&cr) / (area2 * area2);
+                let wb = (a - c).cross(&(p - c)).dot(&cr) / (area2 * area2);
+                let wc = 1.0 - wa - wb;
+                [wa, wb, wc].iter().all(|&w| w >= -1e-9)
+            });
+            assert!(
+                on_face,
+                "contact {p:?} with normal {n:?} is not on a face of the part"
+            );
+        }
         // Re-check from scratch with the measures module.
         let pts: Vec<DVector<f64>> = f
             .contacts

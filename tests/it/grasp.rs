@@ -449,6 +449,18 @@ fn cube_mu_02_has_exactly_the_three_opposite_pairs_with_full_regions() {
                 "coverage {:?}",
                 p.coverage
             );
+            // the region is the whole face: every corner of the face is a region corner
+            let face = &r.faces[p.faces[k]];
+            assert_eq!(face.polygon.len(), 4);
+            for c in &face.polygon {
+                assert!(
+                    p.regions[k]
+                        .iter()
+                        .any(|q| (0..3).all(|i| (q[i] - c[i]).abs() < 1e-9)),
+                    "face corner {c:?} missing from region {:?}",
+                    p.regions[k]
+                );
+            }
         }
         assert!(
             p.margin_deg > 11.0,

@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per area (ripgrep style).
 
+mod batch;
 mod closure;
 mod common;
 mod cover;
@@ -10,3 +11,4 @@ mod gripper;
 mod measure;
 mod part;
 mod plan;
+mod report;

@@ -4,7 +4,7 @@
 use std::f64::consts::PI;
 
 use clampwise::measure::ball::{ball_by_enumeration, minkowski_points, scale_by_enumeration};
-use clampwise::measure::ellipsoid::{ball_at, ellipsoid_by_search, ellipsoid_measure, solve_socp};
+use clampwise::measure::ellipsoid::{ball_at, ellipsoid_measure, ellipsoid_search, solve_socp};
 use clampwise::measure::engine::{self, SupportSet};
 use clampwise::measure::hull::ConvexHull;
 use clampwise::measure::polytope::{boundary_wrenches, scale_by_lp};
@@ -12,6 +12,7 @@ use clampwise::measure::{
     largest_scale, largest_scale_points, largest_scale_points_until, measure, ForceModel,
     MeasureKind, MeasureOptions, Target, Tolerance,
 };
+use clampwise::wrench::closure::ClosureOptions;
 use clampwise::wrench::{
     BodyFrame, ConeApprox, Contact, ContactModel, FrictionOptions, Space, WrenchSystem,
 };
@@ -290,6 +291,63 @@ fn meyer_thin_parallelepiped_nasty_bound() {
     assert!(best > 0.0);
 }
 
+/// Table 1.1: seven well-placed frictionless contacts on the cube [−1, 1]³ are in closure
+/// and no six of them are. The engine's closure decision (and its separating direction, a
+/// certificate) agrees with the LP closure test; with seven the measures match the hull.
+#[test]
+fn cube_seven_frictionless_contacts_and_every_six_fail() {
+    let cs: Vec<Contact> = [
+        ([-1.0, 0.0, -0.5], [1.0, 0.0, 0.0]),
+        ([1.0, -0.75, -0.5], [-1.0, 0.0, 0.0]),
+        ([0.5, -1.0, -0.25], [0.0, 1.0, 0.0]),
+        ([-0.25, 1.0, 0.0], [0.0, -1.0, 0.0]),
+        ([0.25, 0.0, -1.0], [0.0, 0.0, 1.0]),
+        ([-0.25, 0.5, 1.0], [0.0, 0.0, -1.0]),
+        ([0.75, -0.25, 1.0], [0.0, 0.0, -1.0]),
+    ]
+    .iter()
+    .map(|&(p, n)| contact(p, n, 0.0))
+    .collect();
+    let f = FrictionOptions::default();
+    let sys = system(Space::Spatial, &cs, BodyFrame::default(), f);
+    let lp = |s: &WrenchSystem| {
+        clampwise::wrench::closure::closure(s, &ClosureOptions::default())
+            .unwrap()
+            .in_closure
+    };
+    assert!(lp(&sys));
+    for model in [ForceModel::Sum, ForceModel::Max] {
+        let r = largest_scale(&sys, &model, &Target::Ball, &Tolerance::default()).unwrap();
+        assert!(r.closure && r.confirmed && r.bounds.exact, "{r:?}");
+        let pts = if model == ForceModel::Sum {
+            let mut p = points_of(&sys);
+            p.push(DVector::zeros(6));
+            p
+        } else {
+            minkowski_points(&sys.contacts)
+        };
+        let e = ConvexHull::new(&pts).unwrap().min_offset();
+        assert!(rel_close(r.bounds.value, e, 1e-9), "{:?} vs {e}", r.bounds);
+    }
+    for skip in 0..7 {
+        let six: Vec<Contact> = (0..7)
+            .filter(|&i| i != skip)
+            .map(|i| cs[i].clone())
+            .collect();
+        let s6 = system(Space::Spatial, &six, BodyFrame::default(), f);
+        assert!(!lp(&s6), "without contact {skip}");
+        for model in [ForceModel::Sum, ForceModel::Max] {
+            let r = largest_scale(&s6, &model, &Target::Ball, &Tolerance::default()).unwrap();
+            assert!(!r.closure && r.bounds.value == 0.0, "without {skip}: {r:?}");
+            let a = r.separating.unwrap();
+            assert!((a.norm() - 1.0).abs() < 1e-9);
+            for w in s6.all_wrenches() {
+                assert!(a.dot(w) <= 1e-9, "without {skip}: a·w = {}", a.dot(w));
+            }
+        }
+    }
+}
+
 /// §2.1.1: r_con ≤ r_hyb ≤ r_max ≤ n·r_con.
 #[test]
 fn force_model_inequalities() {
@@ -377,7 +435,7 @@ fn sum_ball_equals_facet_enumeration_on_random_grasps() {
 fn max_ball_equals_minkowski_sum_enumeration() {
     let mut rng = ChaCha8Rng::seed_from_u64(77);
     let mut closure = 0;
-    for round in 0..60 {
+    for round in 0..200 {
         let planar = round % 2 == 0;
         let mu = if round % 3 == 0 { 0.0 } else { 0.5 };
         let sys = if planar {
@@ -423,7 +481,7 @@ fn max_ball_equals_minkowski_sum_enumeration() {
             closure += 1;
         }
     }
-    assert!(closure > 15, "{closure}");
+    assert!(closure > 50, "{closure}");
 }
 
 #[test]
@@ -604,20 +662,39 @@ fn ellipsoid_socp_equals_search_and_all_facet_socp() {
             let r = ellipsoid_measure(&set, space, 1, &Tolerance::default()).unwrap();
             assert!(r.closure);
             assert_eq!(r.reference_offset[0].len(), comps);
-            let (s, _) = ellipsoid_by_search(&set, space, 1, 1.5);
-            // The SOCP's value is attained (lower = the exact ball at its reference), so
-            // the search can only approach it from below.
+            let search = ellipsoid_search(&set, space, 1, 3.0);
+            let s = search.lower;
+            // Both values are attained (each is the exact ball measure at its reference
+            // point); the SOCP stops at ELLIPSOID_REL_GAP = 1e-8, the search (a
+            // subgradient ellipsoid method, certified) at 1e-11, so they agree to 1e-8.
             assert!(
-                s <= r.bounds.value * (1.0 + 1e-9),
-                "{:?} vs search {s}",
+                rel_close(r.bounds.value, s, 1e-7),
+                "{:?} vs search {search:?}",
                 r.bounds
             );
-            // A zooming grid on the non-smooth 1/ρ stops within a few 1e-6 of the optimum.
+            // Each bracket holds the other's attained value.
             assert!(
-                rel_close(r.bounds.value, s, 1e-5),
-                "{:?} vs search {s}",
+                r.bounds.value <= search.upper * (1.0 + 1e-10),
+                "{:?} vs search {search:?}",
                 r.bounds
             );
+            assert!(
+                s <= r.bounds.upper * (1.0 + 1e-9),
+                "{:?} vs search {search:?}",
+                r.bounds
+            );
+            assert!(
+                search.upper - search.lower <= 1e-9 * search.upper,
+                "{search:?}"
+            );
+            // The search's optimum lies inside its ball (so its bracket is global).
+            let norm: f64 = search
+                .reference_offset
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt();
+            assert!(norm < 2.5, "{search:?}");
             assert!(r.bounds.value >= ball(&sys, &ForceModel::Sum) - 1e-12);
             // All facets from the hull twin, one SOCP.
             let mut pts = points_of(&sys);

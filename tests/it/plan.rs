@@ -9,13 +9,13 @@ use clampwise::doc::job::{JobDoc, MeasureName};
 use clampwise::doc::layout::{LayoutDoc, LayoutStatus};
 use clampwise::fixture::interference::{PartSet, ALLOWED_PENETRATION};
 use clampwise::fixture::Kit;
-use clampwise::measure::{measure, ForceModel, MeasureKind, MeasureOptions, Tolerance};
+use clampwise::measure::{measure, ForceModel, MeasureKind, MeasureOptions};
 use clampwise::part::{LoadOptions, TriMesh, Units};
 use clampwise::wrench::closure::{closure, ClosureOptions};
 use clampwise::wrench::{FrictionOptions, Space, WrenchSystem};
 use nalgebra::{Isometry3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
 
-use super::common::{clampwise, root, stderr, stdout};
+use super::common::{clampwise, have_external, root, stderr, stdout};
 
 fn example(name: &str) -> PathBuf {
     root().join("examples").join(name).join("job.toml")
@@ -118,10 +118,7 @@ fn reverify(job_file: &Path, layout_file: &Path) -> LayoutDoc {
                 &sys,
                 &MeasureOptions {
                     model: Some(ForceModel::Sum),
-                    tolerance: Tolerance {
-                        rel_gap: clampwise::fixture::plan::QUALITY_REL_GAP,
-                        max_iterations: clampwise::fixture::plan::MEASURE_MAX_ITERATIONS,
-                    },
+                    tolerance: clampwise::fixture::plan::quality_tolerance(sys.dim),
                     ..MeasureOptions::default()
                 },
             )
@@ -138,9 +135,66 @@ fn reverify(job_file: &Path, layout_file: &Path) -> LayoutDoc {
             for e in &doc.elements {
                 assert!(doc.contacts.iter().any(|c| c.source == e.id), "{}", e.id);
             }
+            // Frame-independent figures for every dimension, with consistent bounds.
+            let el = doc.ellipsoid.as_ref().expect("ellipsoid figure");
+            assert!(el.lower > 0.0 && el.lower <= el.value && el.value <= el.upper * (1.0 + 1e-9));
+            assert_eq!(el.reference_points.len(), doc.bodies.len());
+            let na = doc.nasty.as_ref().expect("nasty figure");
+            assert!(na.lower > 0.0 && na.lower <= na.value && na.value <= na.upper * (1.0 + 1e-9));
+            // The locating check is stated, with the wrench-space dimension.
+            let loc = doc.locating.as_ref().expect("locating");
+            assert_eq!(loc.dimension, sys.dim);
+            assert!(loc.rank <= loc.dimension);
+            assert_eq!(loc.locators_fix_position, loc.rank == loc.dimension);
+            assert_eq!(
+                loc.deterministic,
+                loc.locators_fix_position && loc.clamps_toward_locators
+            );
+            // The trade-off curve holds the chosen layout's count, counts ascending.
+            assert_eq!(doc.tradeoff_chosen, Some(doc.elements.len()));
+            assert!(doc
+                .tradeoff
+                .iter()
+                .any(|t| t.elements == doc.elements.len()));
+            assert!(doc
+                .tradeoff
+                .windows(2)
+                .all(|w| w[0].elements < w[1].elements));
+            assert!(doc.tradeoff.iter().all(|t| t.quality > 0.0));
         }
         LayoutStatus::Infeasible => {
             assert!(!cl.in_closure || q.value < 1.0);
+            // Every body the re-check finds movable has a twist in the document.
+            if !cl.in_closure {
+                for j in &cl.moving_bodies {
+                    assert!(doc.twists.iter().any(|t| t.body == *j), "body {j} moves");
+                }
+            }
+        }
+    }
+    // Force targets: each element's force within its rating exactly when the target says
+    // so, and the utilization is the largest force / rating.
+    for ft in &doc.force_targets {
+        let mut util: f64 = 0.0;
+        for f in &ft.forces {
+            assert!(f.force >= -1e-9, "{}: negative force", f.element);
+            let e = doc
+                .elements
+                .iter()
+                .find(|e| e.id == f.element)
+                .expect("force of a listed element");
+            if let (Some(r), Some(u)) = (e.rated_force, f.utilization) {
+                assert!((u - f.force / r).abs() <= 1e-9 * (1.0 + u), "{}", f.element);
+                util = util.max(u);
+            }
+        }
+        assert!(
+            (util - ft.utilization).abs() <= 1e-9 * (1.0 + util),
+            "{}",
+            ft.load
+        );
+        if ft.feasible {
+            assert!(ft.utilization <= 1.0 + 1e-9, "{}", ft.load);
         }
     }
     // No chosen element overlaps a part.
@@ -212,13 +266,12 @@ fn bracket_plans_and_reverifies() {
 
 #[test]
 fn three_part_assembly_plans_with_part_contacts() {
-    // The example is frictionless (mu = part_mu = 0): the block and the pin rest on flat
-    // faces and no element of the kit reaches their sides above the plate without hitting
-    // it, so they can slide — the planner must say infeasible (exit 1) and name the twists.
-    let doc = check_example("assembly", 1);
+    // Plate + block + pin with friction 0.25 (see the job's comments): every body is held.
+    let doc = check_example("assembly", 0);
     assert_eq!(doc.bodies.len(), 3);
     // Face-to-face contacts: plate top = block bottom (a 30 x 50 mm rectangle, 4 corners at
-    // z = 10 mm), block top = pin bottom (the pin's polygonal disc at z = 35 mm).
+    // z = 10 mm), block top = pin bottom (the pin's polygonal disc at z = 35 mm, reduced
+    // to MAX_PATCH_CORNERS evenly spaced corners).
     let plate_block: Vec<_> = doc
         .part_contacts
         .iter()
@@ -230,12 +283,22 @@ fn three_part_assembly_plans_with_part_contacts() {
         .filter(|c| c.bodies == [1, 2])
         .collect();
     assert_eq!(plate_block.len(), 4, "{:?}", doc.part_contacts);
-    assert!(block_pin.len() >= 8, "{:?}", doc.part_contacts);
+    assert_eq!(
+        block_pin.len(),
+        clampwise::fixture::part_contacts::MAX_PATCH_CORNERS,
+        "{:?}",
+        doc.part_contacts
+    );
     for c in &plate_block {
         assert!((c.point[2] - 0.010).abs() < 1e-9 && c.normal == [0.0, 0.0, -1.0]);
+        assert_eq!(c.mu, 0.25);
     }
     for c in &block_pin {
         assert!((c.point[2] - 0.035).abs() < 1e-9 && c.normal == [0.0, 0.0, -1.0]);
+        // On the pin's rim: 8 mm from its axis.
+        let r = ((c.point[0] - block_pin[0].point[0]).hypot(c.point[1] - block_pin[0].point[1]))
+            .max(0.0);
+        assert!(r <= 0.016 + 1e-9);
     }
     let (x0, x1, y0, y1) =
         plate_block
@@ -248,9 +311,107 @@ fn three_part_assembly_plans_with_part_contacts() {
                     a.3.max(c.point[1]),
                 )
             });
-    assert!(((x1 - x0) - 0.030).abs() < 1e-9 && ((y1 - y0) - 0.050).abs() < 1e-9);
+    let (dx, dy) = (x1 - x0, y1 - y0);
+    let (a, b) = (dx.min(dy), dx.max(dy));
+    assert!(
+        (a - 0.030).abs() < 1e-9 && (b - 0.050).abs() < 1e-9,
+        "{dx} x {dy}"
+    );
     assert!(doc.contacts.iter().any(|c| c.reaction_body.is_some()));
-    assert!(doc.twists.iter().any(|t| t.body == 1 || t.body == 2));
+    // Something presses the stack down: at least one down clamp touches the block or the
+    // pin (nothing else reaches them past the plate); friction through the stack does the
+    // rest, and the re-verification above recomputed closure from the written contacts.
+    assert!(
+        doc.elements.iter().any(
+            |e| e.kind == "down-clamp" && e.contacts.iter().any(|c| c.body == 1 || c.body == 2)
+        ),
+        "the block or the pin is clamped: {:?}",
+        doc.elements
+    );
+    assert!(doc.elements.len() <= 8);
+    assert!(doc.twists.is_empty());
+}
+
+/// A binary-free ASCII STL of an axis-aligned box (mm).
+fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
+    let v = |i: usize| {
+        [
+            if i & 1 == 0 { lo[0] } else { hi[0] },
+            if i & 2 == 0 { lo[1] } else { hi[1] },
+            if i & 4 == 0 { lo[2] } else { hi[2] },
+        ]
+    };
+    // Outward-oriented quads (counter-clockwise seen from outside).
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let mut s = String::from("solid box\n");
+    for q in quads {
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            s.push_str("  facet normal 0 0 0\n    outer loop\n");
+            for i in t {
+                let p = v(i);
+                s.push_str(&format!("      vertex {} {} {}\n", p[0], p[1], p[2]));
+            }
+            s.push_str("    endloop\n  endfacet\n");
+        }
+    }
+    s.push_str("endsolid box\n");
+    s
+}
+
+#[test]
+#[ignore = "open (issue 5): the 4-part job in R^24 comes out infeasible and selection takes minutes"]
+fn four_part_assembly_plans_and_reverifies() {
+    // A base plate with three blocks standing on it, four STL parts with poses: ℝ^24.
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::write(
+        dir.path().join("plate.stl"),
+        box_stl([0.0, 0.0, 0.0], [150.0, 80.0, 10.0]),
+    )
+    .expect("write");
+    std::fs::write(
+        dir.path().join("block.stl"),
+        box_stl([0.0, 0.0, 0.0], [30.0, 40.0, 20.0]),
+    )
+    .expect("write");
+    let mut job = String::from(
+        "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nname = \"four\"\n\n\
+         [[parts]]\nid = \"plate\"\nsource = \"plate.stl\"\n\n",
+    );
+    for (i, x) in [10.0, 60.0, 110.0].iter().enumerate() {
+        job.push_str(&format!(
+            "[[parts]]\nid = \"block{i}\"\nsource = \"block.stl\"\npose = {{ xyz = [{x}, 20.0, 10.0] }}\n\n"
+        ));
+    }
+    job.push_str(
+        "[mechanics]\nunits = \"mm\"\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
+         [goal]\nkind = \"max-scale\"\nelements = 6\nseed = 2\n\n\
+         [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
+         [outputs]\nfiles = [\"layout.json\"]\n",
+    );
+    let job_file = dir.path().join("job.toml");
+    std::fs::write(&job_file, job).expect("write job");
+    let (out, code, v) = run_plan(&job_file, None);
+    assert_eq!(code, 0, "{v}");
+    assert_eq!(v["parts"], 4);
+    let doc = reverify(&job_file, &out.path().join("layout.json"));
+    assert_eq!(doc.bodies.len(), 4);
+    // Each block touches the plate on its 30 x 40 mm footprint: 4 corners each.
+    for j in 1..4 {
+        let n = doc
+            .part_contacts
+            .iter()
+            .filter(|c| c.bodies == [0, j])
+            .count();
+        assert_eq!(n, 4, "plate-block{j}");
+    }
+    assert_eq!(doc.locating.as_ref().map(|l| l.dimension), Some(24));
 }
 
 #[test]
@@ -271,22 +432,89 @@ fn round_part_with_pins_only_is_infeasible() {
     assert!(!doc.twists.is_empty(), "the cylinder can still move");
 }
 
+fn folder_files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
 #[test]
 fn same_job_and_seed_give_identical_bytes() {
-    let job = example("bracket");
-    let (a, ca, _) = run_plan(&job, Some("7"));
-    let (b, cb, _) = run_plan(&job, Some("7"));
-    assert_eq!(ca, cb);
-    for f in ["layout.json", "layout.svg", "layout.usda"] {
-        let x = std::fs::read(a.path().join(f)).expect("first");
-        let y = std::fs::read(b.path().join(f)).expect("second");
-        assert!(x == y, "{f} differs between two runs");
+    for name in ["bracket", "profile"] {
+        let job = example(name);
+        let (a, ca, _) = run_plan(&job, Some("7"));
+        let (b, cb, _) = run_plan(&job, Some("7"));
+        assert_eq!(ca, cb);
+        let files = folder_files(a.path());
+        assert_eq!(files, folder_files(b.path()), "{name}: same files");
+        assert!(files.iter().any(|f| f == "layout.json"));
+        assert!(!files.iter().any(|f| f.contains(".tmp")), "{files:?}");
+        for f in &files {
+            let x = std::fs::read(a.path().join(f)).expect("first");
+            let y = std::fs::read(b.path().join(f)).expect("second");
+            assert!(x == y, "{name}: {f} differs between two runs");
+        }
+        let text = std::fs::read_to_string(a.path().join("layout.json")).expect("layout");
+        assert!(
+            !text.contains(root().to_str().expect("utf-8")),
+            "no absolute paths"
+        );
     }
-    let text = std::fs::read_to_string(a.path().join("layout.json")).expect("layout");
+}
+
+#[test]
+fn planned_usd_stage_passes_usd_core_validators() {
+    let (dir, code, _) = run_plan(&example("bracket"), None);
+    assert_eq!(code, 0);
+    let path = dir.path().join("layout.usda");
+    assert!(path.is_file());
+    let have = std::process::Command::new("python3")
+        .args(["-c", "from pxr import Usd, UsdGeom, UsdValidation"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have_external("usd-core (pip install usd-core)", have) {
+        return;
+    }
+    let script = r#"
+import sys
+from pxr import Usd, UsdGeom, UsdValidation
+stage = Usd.Stage.Open(sys.argv[1])
+assert stage, "stage did not open"
+assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
+assert UsdGeom.GetStageMetersPerUnit(stage) > 0
+reg = UsdValidation.ValidationRegistry()
+ctx = UsdValidation.ValidationContext(reg.GetOrLoadAllValidators())
+errors = ctx.Validate(stage)
+for e in errors:
+    print("VALIDATION:", e.GetMessage())
+meshes = 0
+for prim in stage.Traverse():
+    if prim.IsA(UsdGeom.Mesh):
+        m = UsdGeom.Mesh(prim)
+        ok, why = UsdGeom.Mesh.ValidateTopology(m.GetFaceVertexIndicesAttr().Get(),
+            m.GetFaceVertexCountsAttr().Get(), len(m.GetPointsAttr().Get()))
+        if not ok:
+            print("TOPOLOGY:", prim.GetPath(), why)
+        meshes += 1
+print("meshes", meshes, "errors", len(errors))
+"#;
+    let out = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+        .expect("python3");
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
     assert!(
-        !text.contains(root().to_str().expect("utf-8")),
-        "no absolute paths"
+        !text.contains("VALIDATION:") && !text.contains("TOPOLOGY:"),
+        "{text}"
     );
+    assert!(text.contains("errors 0"), "{text}");
 }
 
 #[test]

@@ -58,6 +58,22 @@ pub fn greedy_cover(
     target: Option<f64>,
     max_size: Option<usize>,
 ) -> GreedyResult {
+    greedy_cover_shortlist(cands, oracle, target, max_size, None)
+}
+
+/// [`greedy_cover`] with an optional *shortlist*: in each growth step only the
+/// `shortlist` candidates reaching farthest beyond the current nearest facet (ties: lower
+/// index) are evaluated, instead of every candidate beyond it. With `None` this is the
+/// standard greedy baseline; with `Some(m)` it is a heuristic (it may miss the candidate
+/// that raises `ρ_L` most) used by the pruning of the randomized covers
+/// ([`super::find_cover::refine`]), where it bounds a step to `m` evaluations.
+pub fn greedy_cover_shortlist(
+    cands: &Candidates,
+    oracle: &dyn BadFacetOracle,
+    target: Option<f64>,
+    max_size: Option<usize>,
+    shortlist: Option<usize>,
+) -> GreedyResult {
     let n = cands.len();
     let mut chosen = vec![false; n];
     let mut order: Vec<usize> = Vec::new();
@@ -117,9 +133,18 @@ pub fn greedy_cover(
         let OracleAnswer::Bad { facet, .. } = &answer else {
             break;
         };
-        let useful: Vec<usize> = (0..n)
-            .filter(|&i| !chosen[i] && beyond(cands, i, facet) > super::oracle::SEE_TOL)
+        let mut ranked: Vec<(f64, usize)> = (0..n)
+            .filter(|&i| !chosen[i])
+            .map(|i| (beyond(cands, i, facet), i))
+            .filter(|&(v, _)| v > super::oracle::SEE_TOL)
             .collect();
+        if let Some(m) = shortlist {
+            if ranked.len() > m {
+                ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                ranked.truncate(m.max(1));
+            }
+        }
+        let useful: Vec<usize> = ranked.into_iter().map(|(_, i)| i).collect();
         if useful.is_empty() {
             break;
         }

@@ -4,7 +4,9 @@ use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::oracle::{BadFacet, BadFacetOracle, Gauge, OracleAnswer, SEE_TOL};
+use super::oracle::{
+    BadFacet, BadFacetOracle, Gauge, OracleAnswer, EXACT_RECHECK_MAX_DIM, SEE_TOL,
+};
 use super::{
     finite, quality, size_bound, Candidates, CoverError, CoverOptions, CoverResult, RoundReport,
     QUALITY_SLACK,
@@ -41,8 +43,15 @@ pub struct FindCoverOutcome {
 }
 
 /// Extra samples drawn with a round's final weights to form the pool of
-/// [`refine`] (together with the cover `R` itself).
-pub const REFINE_SAMPLES: usize = 8;
+/// [`refine`] (together with the cover `R` itself). Measured on the ℝ⁶ benchmark
+/// (n = 10⁴): 16 samples reach the greedy baseline's size where 4 or 8 stay 1.3–1.5×
+/// above it; the shortlist keeps the larger pool cheap.
+pub const REFINE_SAMPLES: usize = 16;
+
+/// Candidates evaluated per step of the greedy inside [`refine`]: the ones reaching
+/// farthest beyond the current nearest facet ([`super::baselines::greedy_cover_shortlist`]).
+/// 12 and 24 gave the same sizes on the ℝ⁶ benchmark; 12 costs half.
+pub const REFINE_SHORTLIST: usize = 12;
 
 /// The pool for [`refine`]: `cover` and [`REFINE_SAMPLES`] more samples drawn with the
 /// round's final weights (the reweighted distribution of FIND COVER), ascending.
@@ -81,13 +90,18 @@ const MAX_RESAMPLES: usize = 32;
 /// Candidates (as a sorted list) having a wrench strictly beyond `facet`.
 pub fn seeing(cands: &Candidates, facet: &BadFacet) -> Vec<usize> {
     let tol = SEE_TOL * (1.0 + facet.offset.abs());
-    (0..cands.len())
-        .filter(|&i| {
-            cands.groups[i]
-                .iter()
-                .any(|p| facet.normal.dot(p) > facet.offset + tol)
-        })
-        .collect()
+    let sees = |i: &usize| {
+        cands.groups[*i]
+            .iter()
+            .any(|p| facet.normal.dot(p) > facet.offset + tol)
+    };
+    if cands.len() >= super::oracle::PARALLEL_SCAN_MIN {
+        use rayon::prelude::*;
+        // An indexed parallel filter collects in index order: the same list as serially.
+        (0..cands.len()).into_par_iter().filter(sees).collect()
+    } else {
+        (0..cands.len()).filter(sees).collect()
+    }
 }
 
 /// FIND COVER for cover size `c` (see the module docs of [`super`]).
@@ -385,7 +399,9 @@ pub fn max_scale_cover(
 
 /// Prunes the cover `start` of `target·L`: shrink to the oracle's certificate, then drop
 /// candidates one at a time while the target still holds, the one whose removal keeps the
-/// highest quality first (ties: lower index), pass after pass. Returns an ascending list.
+/// highest quality first (ties: lower index), pass after pass. In dimensions above
+/// [`EXACT_RECHECK_MAX_DIM`] the ranking is skipped (ascending order, threshold checks
+/// only). Returns an ascending list.
 pub fn prune(
     cands: &Candidates,
     oracle: &dyn BadFacetOracle,
@@ -412,6 +428,26 @@ pub fn prune(
         return set;
     };
     set = cert;
+    if cands.dim > EXACT_RECHECK_MAX_DIM {
+        // Exact qualities cost seconds each in ℝ^{6k}: no ranking, only the early-stopping
+        // threshold checks, candidates tried in ascending order, pass after pass.
+        loop {
+            let mut dropped = false;
+            for i in set.clone() {
+                if !set.contains(&i) {
+                    continue;
+                }
+                let rest: Vec<usize> = set.iter().copied().filter(|&j| j != i).collect();
+                if let Some(cert) = covers(&rest) {
+                    set = cert;
+                    dropped = true;
+                }
+            }
+            if !dropped {
+                return set;
+            }
+        }
+    }
     loop {
         let without =
             |i: usize| -> Vec<usize> { set.iter().copied().filter(|&j| j != i).collect() };
@@ -446,10 +482,13 @@ pub fn prune(
     set
 }
 
-/// The second half of pruning: the greedy baseline restricted to the pool `R` (a few
-/// `cd log c` candidates instead of `n`), itself pruned; the smaller of that and `pruned`
-/// is kept (ties: `pruned`). Backward elimination alone stops at a set from which no
-/// single candidate can go, often well above the greedy size.
+/// The second half of pruning: a greedy restricted to the pool (`R` and
+/// [`REFINE_SAMPLES`] more weighted samples, a few hundred candidates instead of `n`),
+/// evaluating per step only the [`REFINE_SHORTLIST`] candidates reaching farthest beyond
+/// the nearest facet, itself pruned; the smaller of that and `pruned` is kept (ties:
+/// `pruned`). Backward elimination alone stops at a set from which no single candidate
+/// can go, often well above the greedy size. Skipped in dimensions above
+/// [`EXACT_RECHECK_MAX_DIM`], where the exact qualities a greedy needs cost seconds each.
 pub fn refine(
     cands: &Candidates,
     oracle: &dyn BadFacetOracle,
@@ -457,11 +496,21 @@ pub fn refine(
     target: f64,
     pruned: Vec<usize>,
 ) -> Vec<usize> {
+    if cands.dim > EXACT_RECHECK_MAX_DIM {
+        // The greedy needs exact qualities, seconds each in ℝ^{6k}.
+        return pruned;
+    }
     let sub = Candidates {
         dim: cands.dim,
         groups: pool.iter().map(|&i| cands.groups[i].clone()).collect(),
     };
-    let g = super::baselines::greedy_cover(&sub, oracle, Some(target), None);
+    let g = super::baselines::greedy_cover_shortlist(
+        &sub,
+        oracle,
+        Some(target),
+        None,
+        Some(REFINE_SHORTLIST),
+    );
     if !g.reached || g.indices.len() >= pruned.len() {
         return pruned;
     }

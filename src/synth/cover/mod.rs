@@ -24,10 +24,11 @@
 //!   the vertices of the oracle's certificate polytope, then candidates are dropped one at a
 //!   time while the target still holds, in the order "the one whose removal keeps the
 //!   highest quality first" (ties: lower index), pass after pass until none can go. Then
-//!   ([`find_cover::refine`]) the greedy baseline is run on a pool of `R` and
+//!   ([`find_cover::refine`], ℝ³ and ℝ⁶) a greedy is run on a pool of `R` and
 //!   [`find_cover::REFINE_SAMPLES`] more samples drawn with the round's final weights (a few
-//!   hundred candidates, not `n`), and pruned the same way; the smaller of the two is
-//!   returned.
+//!   hundred candidates, not `n`), evaluating per step only the
+//!   [`find_cover::REFINE_SHORTLIST`] candidates reaching farthest beyond the nearest
+//!   facet, and pruned the same way; the smaller of the two is returned.
 //! - Baselines ([`baselines`]): greedy from a closure seed, and the exhaustive minimum.
 //! - Faces (§4.4, [`faces`]): candidates are whole triangles of a part's boundary.
 //!
@@ -43,7 +44,9 @@ pub mod oracle;
 use nalgebra::DVector;
 use serde::Serialize;
 
-pub use baselines::{exhaustive_max_scale, exhaustive_min_cover, greedy_cover, GreedyResult};
+pub use baselines::{
+    exhaustive_max_scale, exhaustive_min_cover, greedy_cover, greedy_cover_shortlist, GreedyResult,
+};
 pub use find_cover::{find_cover, prune, FindCoverOutcome, Mode};
 pub use oracle::{BadFacetOracle, EngineOracle, ExpandingOracle, Gauge, LpRayOracle, OracleAnswer};
 

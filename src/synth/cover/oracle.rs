@@ -256,7 +256,34 @@ pub fn hyperplane_through(pts: &[&DVector<f64>]) -> Option<(DVector<f64>, f64)> 
     Some((n, b))
 }
 
+/// Point sets at least this large are scanned in parallel by the support queries of the
+/// expanding oracle (rayon; the reduction keeps the first maximum, as the serial scan).
+pub const PARALLEL_SCAN_MIN: usize = 16_384;
+
 fn argmax_dot(points: &[&DVector<f64>], a: &DVector<f64>) -> (usize, f64) {
+    if points.len() >= PARALLEL_SCAN_MIN {
+        use rayon::prelude::*;
+        let best = points
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (i, a.dot(p)))
+            .reduce(
+                || (usize::MAX, f64::NEG_INFINITY),
+                |x, y| {
+                    // The larger value; on equal values the lower index (deterministic).
+                    if y.1 > x.1 || (y.1 == x.1 && y.0 < x.0) {
+                        y
+                    } else {
+                        x
+                    }
+                },
+            );
+        return if best.0 == usize::MAX {
+            (0, f64::NEG_INFINITY)
+        } else {
+            best
+        };
+    }
     let mut best = (0, f64::NEG_INFINITY);
     for (i, p) in points.iter().enumerate() {
         let v = a.dot(p);

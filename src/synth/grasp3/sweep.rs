@@ -38,7 +38,11 @@
 //! *rightmost partner* `RP` (farthest counter-clockwise) are found in `O(log n)`, and the
 //! test succeeds iff the gap from `RP` to `LP` is within the candidate too. All but the last
 //! test of an addition succeed and each candidate succeeds at most once overall, so the
-//! tests cost `O(n² log n)` in all.
+//! tests cost `O(n² log n)` in all. A successful test at a candidate `λ` finds a triple
+//! whose own largest gap `g ≤ λ` is a candidate too, and the tests at every candidate in
+//! `[g, λ]` would succeed with the same partners, so the walk jumps straight to `g`: the
+//! same optimum and the same triple as stepping one candidate at a time, with far fewer
+//! tests.
 //!
 //! With `all` a second walk, knowing α*, enumerates at every addition each triple of the new
 //! slab, `L`'s slab and an active slab whose gaps are all within α* + [`TIE_TOL`].
@@ -47,43 +51,68 @@ use super::{spans, Found, Problem, Raw, FILTER_SLACK, GAP_TOL, TIE_TOL};
 use std::collections::{BTreeSet, HashSet};
 use std::f64::consts::{PI, TAU};
 
+/// The first index `k` in `[lo, hi)` with `pred(k)`, for a predicate that is monotone
+/// false → true on `[lo, hi)`; `hi` if there is none.
+#[inline]
+fn first_true(mut lo: usize, mut hi: usize, pred: impl Fn(usize) -> bool) -> usize {
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if pred(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    lo
+}
+
 /// The smallest largest-gap of a triple of directions containing rank `r`, over the
 /// directions `ranks` (sorted, deduplicated), ignoring the slabs: a lower bound for every
-/// line of direction `r`. `INFINITY` if no triple exists. `O(m)` by two pointers.
+/// line of direction `r`. `INFINITY` if no triple exists.
+///
+/// With the other directions in counter-clockwise order from `r` (`c_0, c_1, …`), a triple
+/// `(r, c_i, c_j)`, `i < j`, has gaps `A = gap(r, c_i)`, `gap(c_i, c_j)` and `gap(c_j, r)`;
+/// for fixed `i` the best `j` is where the two last gaps cross (a binary search, both are
+/// monotone in `j`). Only `i` with `A` below the best value so far and
+/// `(2π − A) / 2` not above it (plus [`FILTER_SLACK`]) can improve it, and a first guess at
+/// `A ≈ 2π/3` makes that window small: `O(w log m)` for `w` directions in the window,
+/// `O(m log m)` at worst.
 pub(crate) fn direction_bound(prob: &Problem, r: u32, ranks: &[u32]) -> f64 {
-    // present ranks in counter-clockwise order starting after r
+    let len = ranks.len();
     let start = ranks.partition_point(|&x| x <= r);
-    let cyc: Vec<u32> = ranks[start..]
-        .iter()
-        .chain(ranks[..start].iter())
-        .copied()
-        .filter(|&x| x != r)
-        .collect();
-    let p = cyc.len();
-    let mut best = f64::INFINITY;
+    let present = start > 0 && ranks[start - 1] == r;
+    // present ranks other than r, counter-clockwise from r: c(k) for k < p
+    let p = if present { len - 1 } else { len };
     if p < 2 {
-        return best;
+        return f64::INFINITY;
     }
-    let h = |i: usize, j: usize| -> f64 {
-        prob.gap(r, cyc[i])
-            .max(prob.gap(cyc[i], cyc[j]))
-            .max(prob.gap(cyc[j], r))
+    let c = |k: usize| ranks[(start + k) % len];
+    let from_r = |k: usize| prob.gap(r, c(k));
+    let h =
+        |i: usize, j: usize| -> f64 { from_r(i).max(prob.gap(c(i), c(j))).max(prob.gap(c(j), r)) };
+    // the best triple (r, c_i, c_j) for this i
+    let best_for = |i: usize| -> f64 {
+        let ci = c(i);
+        let j = first_true(i + 1, p - 1, |j| prob.gap(ci, c(j)) >= prob.gap(c(j), r));
+        let mut b = h(i, j);
+        if j > i + 1 {
+            b = b.min(h(i, j - 1));
+        }
+        b
     };
-    let mut j = 1;
-    for i in 0..p - 1 {
-        if prob.gap(r, cyc[i]) >= best {
+    // first guess: A closest to 2π/3
+    let i0 = first_true(0, p - 1, |k| from_r(k) >= TAU / 3.0).min(p - 2);
+    let mut best = best_for(i0);
+    if i0 > 0 {
+        best = best.min(best_for(i0 - 1));
+    }
+    // i with (2π − A)/2 > best + slack cannot improve (the other two gaps sum to 2π − A)
+    let lo = first_true(0, p - 1, |k| (TAU - from_r(k)) * 0.5 <= best + FILTER_SLACK);
+    for i in lo..p - 1 {
+        if from_r(i) >= best {
             break;
         }
-        if j <= i {
-            j = i + 1;
-        }
-        while j < p - 1 && prob.gap(cyc[i], cyc[j]) < prob.gap(cyc[j], r) {
-            j += 1;
-        }
-        best = best.min(h(i, j));
-        if j > i + 1 {
-            best = best.min(h(i, j - 1));
-        }
+        best = best.min(best_for(i));
     }
     best
 }
@@ -107,8 +136,6 @@ struct Walk {
     members: Vec<Vec<u32>>,
     /// Active positions.
     active: BTreeSet<u32>,
-    /// Positions of the relevant ranks for this line.
-    relevant: Vec<u32>,
 }
 
 /// Everything fixed during a solve.
@@ -181,17 +208,23 @@ impl Ctx<'_> {
         let low = TAU - 2.0 * lvl - FILTER_SLACK;
         let high = lvl + FILTER_SLACK;
         w.events.clear();
-        w.relevant.clear();
-        for &r in &self.ranks {
-            if r == rl {
+        // Positions (counter-clockwise offsets from q_L) whose counter-clockwise gap from q_L
+        // (growing with the position) or clockwise gap to q_L (shrinking with it) lies in
+        // [low, high]: two ranges, found by binary search.
+        let (mu, mm) = (m as usize, m);
+        let ccw = |pos: usize| prob.gap(rl, (rl + pos as u32) % mm);
+        let cw = |pos: usize| prob.gap((rl + pos as u32) % mm, rl);
+        let in_band = |g: f64| g >= low && g <= high;
+        let a0 = first_true(1, mu, |p| ccw(p) >= low);
+        let a1 = first_true(a0, mu, |p| ccw(p) > high);
+        let b0 = first_true(1, mu, |p| cw(p) <= high);
+        let b1 = first_true(b0, mu, |p| cw(p) < low);
+        let positions = (a0..a1).chain((b0..b1).filter(|&p| !(a0..a1).contains(&p)));
+        for pos in positions {
+            let r = (rl + pos as u32) % mm;
+            if self.by_rank[r as usize].is_empty() || !(in_band(ccw(pos)) || in_band(cw(pos))) {
                 continue;
             }
-            let ccw = prob.gap(rl, r);
-            let cw = prob.gap(r, rl);
-            if !((ccw >= low && ccw <= high) || (cw >= low && cw <= high)) {
-                continue;
-            }
-            w.relevant.push((r + m - rl) % m);
             for &t in &self.by_rank[r as usize] {
                 let st = &prob.sites[t as usize];
                 let a = st.d.dot(&o);
@@ -262,7 +295,6 @@ pub(crate) fn solve(prob: &Problem, all: bool) -> Raw {
         events: Vec::new(),
         members: vec![Vec::new(); m],
         active: BTreeSet::new(),
-        relevant: Vec::new(),
     };
     // Pass 1: the optimum.
     let mut best: Option<usize> = None; // index into levels
@@ -333,16 +365,23 @@ pub(crate) fn solve(prob: &Problem, all: bool) -> Raw {
 }
 
 /// The candidate values of α_max in `[lo, hi)`: the counter-clockwise gaps between pairs of
-/// directions carrying sites, sorted, without repeats.
+/// directions carrying sites, sorted, without repeats. For each direction `a` the gaps to
+/// the others grow counter-clockwise from `a`, so the pairs in the band are found by a binary
+/// search and a scan: `O(m log m + K log K)` for `K` candidates.
 fn candidate_levels(prob: &Problem, ranks: &[u32], lo: f64, hi: f64) -> Vec<f64> {
+    let len = ranks.len();
     let mut cand: Vec<u64> = Vec::new();
-    for &a in ranks {
-        for &b in ranks {
-            if a != b {
-                let g = prob.gap(a, b);
-                if g >= lo && g < hi {
-                    cand.push(g.to_bits()); // positive floats sort like their bits
-                }
+    for (ia, &a) in ranks.iter().enumerate() {
+        // the others counter-clockwise from a: ranks[(ia + 1 + k) % len], k < len − 1
+        let b = |k: usize| ranks[(ia + 1 + k) % len];
+        let first = first_true(0, len - 1, |k| prob.gap(a, b(k)) >= lo);
+        for k in first..len - 1 {
+            let g = prob.gap(a, b(k));
+            if g >= hi {
+                break;
+            }
+            if g >= lo {
+                cand.push(g.to_bits()); // positive floats sort like their bits
             }
         }
     }
@@ -427,7 +466,15 @@ fn walk_optimum(
             if rp >= lp || ctx.prob.gap(ctx.rank_at(rl, rp), ctx.rank_at(rl, lp)) > lvl {
                 break;
             }
-            *best = Some(next);
+            // The triple (q_L, RP, LP) has largest gap g ≤ lvl, itself a candidate value. Every
+            // level in [g, lvl] has the same partners RP and LP (none of the active normals
+            // lies between their gaps and lvl), so the step-by-step tests would succeed down
+            // to g with this same triple: jump there directly.
+            let g = ctx
+                .prob
+                .max_gap([rl, ctx.rank_at(rl, rp), ctx.rank_at(rl, lp)]);
+            let k = levels[..next].partition_point(|&x| x < g);
+            *best = Some(if levels[k] == g { k } else { next });
             *best_triple = Some([
                 site,
                 w.members[rp as usize][0] as usize,
@@ -502,6 +549,50 @@ mod tests {
         let xs = [-1e300, -2.0, -1e-300, -0.0, 0.0, 1e-300, 3.0, 1e300];
         for w in xs.windows(2) {
             assert!(key(w[0]) <= key(w[1]));
+        }
+    }
+
+    /// The windowed bound equals the enumeration over every pair of partners, on random
+    /// polygons (dense and sparse directions, parallel edges) and for subsets of ranks.
+    #[test]
+    fn direction_bound_matches_enumeration_on_random_polygons() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for case in 0..60 {
+            let n = rng.random_range(3..=40usize);
+            let mut ang: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TAU)).collect();
+            ang.sort_by(f64::total_cmp);
+            let vs: Vec<Vector2<f64>> = ang
+                .iter()
+                .map(|&a| {
+                    let r = rng.random_range(3.0..10.0);
+                    let v = Vector2::new(r * a.cos(), r * a.sin());
+                    if case % 2 == 0 {
+                        v.map(f64::round)
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            let Ok(p) = Polygon::new(vs) else {
+                continue;
+            };
+            let prob = prepare(&p, None).unwrap();
+            let all: Vec<u32> = (0..prob.m() as u32).collect();
+            let some: Vec<u32> = all.iter().copied().filter(|r| r % 3 != 1).collect();
+            for ranks in [&all, &some] {
+                for r in 0..prob.m() as u32 {
+                    let mut slow = f64::INFINITY;
+                    for &a in ranks.iter() {
+                        for &b in ranks.iter() {
+                            if a != r && b != r && a != b {
+                                slow = slow.min(prob.max_gap([r, a, b]));
+                            }
+                        }
+                    }
+                    assert_eq!(direction_bound(&prob, r, ranks), slow, "case {case} r {r}");
+                }
+            }
         }
     }
 
