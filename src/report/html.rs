@@ -1386,25 +1386,9 @@ fn tradeoff(h: &mut String, l: &LayoutDoc) {
     section_close(h);
 }
 
-/// The force model of a layout's quality over its flat contacts (`groups`: one group per
-/// element and for the table, each part–part contact on its own).
+/// The force model of a layout's quality over its flat contacts (the planner's rule).
 fn layout_force_model(l: &LayoutDoc, name: ForceModelName) -> ForceModel {
-    match name {
-        ForceModelName::Sum => ForceModel::Sum,
-        ForceModelName::Max => ForceModel::Max,
-        ForceModelName::Groups => {
-            let mut g: BTreeMap<String, Vec<usize>> = BTreeMap::new();
-            for (i, c) in l.contacts.iter().enumerate() {
-                let key = if c.source.starts_with("body") {
-                    format!("{}#{i}", c.source)
-                } else {
-                    c.source.clone()
-                };
-                g.entry(key).or_default().push(i);
-            }
-            ForceModel::Groups(g.into_values().collect())
-        }
-    }
+    crate::fixture::plan::force_model_by_source(name, l.contacts.iter().map(|c| c.source.as_str()))
 }
 
 fn wrench_space(h: &mut String, l: &LayoutDoc) {
