@@ -28,6 +28,10 @@ use clampwise::part::TriMesh;
 use clampwise::synth::cover::faces::l_bracket_mesh;
 use nalgebra::Vector3;
 
+#[path = "../tests/it/shapes.rs"]
+mod shapes;
+use shapes::box_stl;
+
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
@@ -86,38 +90,6 @@ fn run(name: &str, mesh: &TriMesh, kit: &Kit, lattice: &Lattice) {
         t_int / k,
         t_conf / k,
     );
-}
-
-/// An ASCII STL of an axis-aligned box (mm).
-fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
-    let v = |i: usize| {
-        [
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    };
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut s = String::from("solid box\n");
-    for q in quads {
-        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-            s.push_str("  facet normal 0 0 0\n    outer loop\n");
-            for i in t {
-                let p = v(i);
-                s.push_str(&format!("      vertex {} {} {}\n", p[0], p[1], p[2]));
-            }
-            s.push_str("    endloop\n  endfacet\n");
-        }
-    }
-    s.push_str("endsolid box\n");
-    s
 }
 
 fn plan_row(name: &str, file: &Path) {

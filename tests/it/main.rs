@@ -12,3 +12,4 @@ mod measure;
 mod part;
 mod plan;
 mod report;
+mod shapes;
