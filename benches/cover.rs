@@ -2,11 +2,51 @@
 //! real part boundaries (a box and an L-bracket mesh built in code), frictional contacts
 //! (μ = 0.5, 6 rays per ring: 7 wrenches per candidate), in ℝ⁶ (one body, n = 10³, 10⁴,
 //! 10⁵) and ℝ¹² (two bodies, n = 10³, 10⁴). The target is half of the quality all of `U`
-//! reaches. The greedy baseline runs up to n = 10⁴ in ℝ⁶ and n = 10³ in ℝ¹². A timed harness that prints one table row per case (the runs are seconds
-//! long, too long for criterion's repeated sampling);
+//! reaches. The greedy baseline runs up to n = 10⁴ in ℝ⁶ and n = 10³ in ℝ¹² (`greedy-all`
+//! runs it on every case). A timed harness that prints one table row per case (the runs
+//! are seconds long, too long for criterion's repeated sampling).
 //!
-//! `cargo bench --bench cover` runs every case; `cargo bench --bench cover -- quick` only
-//! the n = 10³ ones; `-- r6` / `-- r12` select the space.
+//! `cargo bench --bench cover` runs every case; `-- quick` only the n = 10³ ones; `-- r6` /
+//! `-- r12` select the space; `n=<N>` one size; `seed=<N>` the cover's seed (default 1);
+//! `ours` skips the greedy; `greedy-all` runs the greedy on every case.
+//!
+//! ## Measured (2026-12-13, 2 cores shared with two other engineers' builds and tests)
+//!
+//! `-- r6`, load average 3.7–3.8 (`uptime`):
+//!
+//! | space | n | target | cover time s | size | before pruning | quality | greedy time s | greedy size | greedy quality | speed-up |
+//! |---|---|---|---|---|---|---|---|---|---|---|
+//! | ℝ⁶ | 1000 | 0.3156 | 0.68 | 6 | 28 | 0.3185 | 1.65 | 6 | 0.3327 | 2.4× |
+//! | ℝ⁶ | 10000 | 0.3276 | 0.95 | 7 | 43 | 0.3304 | 21.88 | 8 | 0.3774 | 23.1× |
+//! | ℝ⁶ | 100000 | 0.3352 | 2.52 | 8 | 33 | 0.3655 | - | - | - | - |
+//!
+//! ℝ⁶, n = 10⁴, seeds 1–12 (`-- r6 n=10000 ours seed=S`): sizes 7 7 6 6 7 6 6 6 7 7 8 6
+//! (mean 6.6, at most 8), 0.7–1.2 s each. The greedy gives 8 here; in the previous
+//! session, before `hyperplane_through` changed its floating-point rounding, it gave 6 on
+//! the same candidates, so the sizes are 1.0–1.33× the better of the two greedy runs.
+//!
+//! `-- r12`, load average 3.7 (19:24–19:27 UTC):
+//!
+//! | space | n | target | cover time s | size | before pruning | quality | greedy time s | greedy size | greedy quality | speed-up |
+//! |---|---|---|---|---|---|---|---|---|---|---|
+//! | ℝ¹² | 1000 | 0.1213 | 12.45 | 12 | 65 | 0.1230 | 120.73 | 10 | 0.1282 | 9.7× |
+//! | ℝ¹² | 10000 | 0.1348 | 30.01 | 13 | 61 | 0.1368 | (≫ 595, not finished) | - | - | (≳ 20×, extrapolated) |
+//!
+//! Above ℝ⁶ the pruning is backward elimination only (no refine greedy, no exchange: a
+//! threshold call costs up to seconds there), hence 1.2× the greedy's size at n = 10³.
+//!
+//! The greedy in ℝ¹² at n = 10⁴ did not finish within 595 s (load about 6, killed); its
+//! work per step grows with the number of candidates beyond the nearest facet, so from the
+//! n = 10³ figure it should take about 10× that (on the order of 10³ s). That row is an
+//! extrapolation, not a measurement.
+//!
+//! Timings on this shared machine vary by 2× with the load: the same ℝ¹² n = 10⁴ run took
+//! 31.6 s and 70.2 s minutes apart, the second during a concurrent build. The ℝ¹²
+//! "regression" of the previous session (67 s → 133 s) is not reproduced: both ℝ¹² cases
+//! find their cover in the first sample (c = 2, 1 iteration), and the time goes to the
+//! all-of-`U` check and the threshold pruning, whose hot spot (46 %) was
+//! `oracle::hyperplane_through`, now forward elimination plus back-substitution (a third
+//! of the flops of the former Gauss–Jordan): 21.2 s → 9.0 s at n = 10³ under similar load.
 
 use std::time::Instant;
 
@@ -86,6 +126,7 @@ fn main() {
         cases.retain(|c| c.1 == only);
     }
     let ours_only = args.iter().any(|a| a == "ours");
+    let greedy_all = args.iter().any(|a| a == "greedy-all");
     let seed: u64 = args
         .iter()
         .find_map(|a| a.strip_prefix("seed="))
@@ -113,7 +154,13 @@ fn main() {
         .expect("valid request");
         let t_cover = t0.elapsed().as_secs_f64();
         let q = recheck_quality(&cands.points_of(&r.indices), &Gauge::Ball, Some(target)).0;
-        let greedy_max = if space == "r6" { 10_000 } else { 1_000 };
+        let greedy_max = if greedy_all {
+            usize::MAX
+        } else if space == "r6" {
+            10_000
+        } else {
+            1_000
+        };
         let (tg, gs, gq) = if n <= greedy_max && !ours_only {
             let o = ExpandingOracle::new(Gauge::Ball);
             let t1 = Instant::now();

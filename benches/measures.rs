@@ -15,7 +15,10 @@
 //!
 //! Before each case its value, bounds and number of support queries are printed to stderr
 //! with the CPU time per run of this thread (load-independent, unlike criterion's wall
-//! clock on a shared machine).
+//! clock on a shared machine). These probes obey the benchmark filter (a case is probed
+//! when its label contains the filter), and the `max` probes also run a few more seeds
+//! (`ball-max/engine/n/seed-s`) so the figure is not one lucky grasp. With
+//! `CLAMPWISE_BENCH_PROBE_ONLY=1` only the probes run (no criterion measurement).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -115,28 +118,35 @@ fn bench_sum(c: &mut Criterion) {
     let mut g = c.benchmark_group("ball-sum");
     g.sample_size(20);
     for n in [4usize, 8, 16] {
+        if !wanted(&format!("ball-sum/engine/{n}")) && !wanted(&format!("ball-sum/hull/{n}")) {
+            continue;
+        }
         let sys = grasp(n, n as u64);
         let pts = points(&sys);
         probe(&format!("ball-sum/engine/{n}"), || {
             largest_scale(&sys, &ForceModel::Sum, &Target::Ball, &Tolerance::default()).unwrap()
         });
-        g.bench_with_input(BenchmarkId::new("engine", n), &sys, |b, s| {
-            b.iter(|| {
-                largest_scale(
-                    black_box(s),
-                    &ForceModel::Sum,
-                    &Target::Ball,
-                    &Tolerance::default(),
-                )
-                .unwrap()
-            })
-        });
+        if !probe_only() {
+            g.bench_with_input(BenchmarkId::new("engine", n), &sys, |b, s| {
+                b.iter(|| {
+                    largest_scale(
+                        black_box(s),
+                        &ForceModel::Sum,
+                        &Target::Ball,
+                        &Tolerance::default(),
+                    )
+                    .unwrap()
+                })
+            });
+        }
         probe_value(&format!("ball-sum/hull/{n}"), || {
             ball_by_enumeration(&pts).unwrap()
         });
-        g.bench_with_input(BenchmarkId::new("hull", n), &pts, |b, p| {
-            b.iter(|| ball_by_enumeration(black_box(p)).unwrap())
-        });
+        if !probe_only() {
+            g.bench_with_input(BenchmarkId::new("hull", n), &pts, |b, p| {
+                b.iter(|| ball_by_enumeration(black_box(p)).unwrap())
+            });
+        }
     }
     g.finish();
 }
@@ -145,6 +155,51 @@ fn bench_sum(c: &mut Criterion) {
 /// of the 2-body assembly, the 6561-point Minkowski hull of 4 contacts).
 fn slow() -> bool {
     std::env::var_os("CLAMPWISE_BENCH_SLOW").is_some_and(|v| v == "1")
+}
+
+/// The benchmark filter: the first positional argument (criterion's own rule), skipping
+/// the values of the options that take one.
+fn filter() -> Option<String> {
+    let with_value = [
+        "--warm-up-time",
+        "--measurement-time",
+        "--sample-size",
+        "--save-baseline",
+        "--baseline",
+        "--baseline-lenient",
+        "--load-baseline",
+        "--nresamples",
+        "--noise-threshold",
+        "--confidence-level",
+        "--significance-level",
+        "--plotting-backend",
+        "--output-format",
+        "--profile-time",
+        "--color",
+        "--format",
+        "--logfile",
+    ];
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        if a.starts_with('-') {
+            if with_value.contains(&a.as_str()) {
+                args.next();
+            }
+            continue;
+        }
+        return Some(a);
+    }
+    None
+}
+
+/// True when the case `label` is selected by the filter.
+fn wanted(label: &str) -> bool {
+    filter().is_none_or(|f| label.contains(&f))
+}
+
+/// True when `CLAMPWISE_BENCH_PROBE_ONLY=1`: probes only, no criterion measurement.
+fn probe_only() -> bool {
+    std::env::var_os("CLAMPWISE_BENCH_PROBE_ONLY").is_some_and(|v| v == "1")
 }
 
 /// CPU time consumed by this thread, in seconds: the first field of
@@ -190,8 +245,12 @@ fn cpu_per_run<T>(f: impl Fn() -> T) -> (Duration, usize) {
 }
 
 /// One run of an engine case printed before the measurement (queries = support
-/// queries), with its CPU time per run. Returns the CPU time per run.
+/// queries), with its CPU time per run. Returns the CPU time per run (zero when the
+/// filter skips the case).
 fn probe(label: &str, f: impl Fn() -> EngineResult) -> Duration {
+    if !wanted(label) {
+        return Duration::ZERO;
+    }
     let r = f();
     let (cpu, runs) = cpu_per_run(&f);
     eprintln!(
@@ -208,6 +267,9 @@ fn probe(label: &str, f: impl Fn() -> EngineResult) -> Duration {
 
 /// As [`probe`] for a facet-enumeration twin returning the value.
 fn probe_value(label: &str, f: impl Fn() -> f64) -> Duration {
+    if !wanted(label) {
+        return Duration::ZERO;
+    }
     let v = f();
     let (cpu, runs) = cpu_per_run(&f);
     eprintln!(
@@ -221,6 +283,16 @@ fn bench_assembly(c: &mut Criterion) {
     let mut g = c.benchmark_group("ball-assembly");
     g.sample_size(10);
     for k in [2usize, 3] {
+        let tols = [
+            ("engine", Tolerance::default()),
+            ("engine-1e-3", Tolerance::with_rel_gap(1e-3)),
+            ("engine-1e-2", Tolerance::with_rel_gap(1e-2)),
+        ];
+        let label = |name: &str| format!("ball-assembly/{name}/{k}");
+        let hull = k == 2 && slow() && wanted(&label("hull"));
+        if !hull && !tols.iter().any(|(name, _)| wanted(&label(name))) {
+            continue;
+        }
         let sys = assembly(k, 4, 100 + k as u64);
         eprintln!(
             "ball-assembly/{k}: {} bodies, {} contacts, {} wrenches in R^{}",
@@ -229,19 +301,17 @@ fn bench_assembly(c: &mut Criterion) {
             sys.all_wrenches().count(),
             sys.dim
         );
-        let tols = [
-            ("engine", Tolerance::default()),
-            ("engine-1e-3", Tolerance::with_rel_gap(1e-3)),
-            ("engine-1e-2", Tolerance::with_rel_gap(1e-2)),
-        ];
         for (name, tol) in tols {
-            let once = probe(&format!("ball-assembly/{name}/{k}"), || {
+            let once = probe(&label(name), || {
                 largest_scale(&sys, &ForceModel::Sum, &Target::Ball, &tol).unwrap()
             });
             if once > Duration::from_secs(5) {
                 eprintln!(
                     "ball-assembly/{name}/{k}: one run takes over 5 s of CPU, not benchmarked"
                 );
+                continue;
+            }
+            if probe_only() {
                 continue;
             }
             g.bench_with_input(BenchmarkId::new(name, k), &sys, |b, s| {
@@ -251,53 +321,75 @@ fn bench_assembly(c: &mut Criterion) {
             });
         }
         // The hull of 72 points in ℝ¹² runs for minutes: only with CLAMPWISE_BENCH_SLOW=1.
-        if k == 2 && slow() {
+        if hull {
             let pts = points(&sys);
-            probe_value(&format!("ball-assembly/hull/{k}"), || {
-                ball_by_enumeration(&pts).unwrap()
-            });
-            g.bench_with_input(BenchmarkId::new("hull", k), &pts, |b, p| {
-                b.iter(|| ball_by_enumeration(black_box(p)).unwrap())
-            });
+            probe_value(&label("hull"), || ball_by_enumeration(&pts).unwrap());
+            if !probe_only() {
+                g.bench_with_input(BenchmarkId::new("hull", k), &pts, |b, p| {
+                    b.iter(|| ball_by_enumeration(black_box(p)).unwrap())
+                });
+            }
         }
     }
     g.finish();
 }
 
+/// Extra grasp seeds probed (not benchmarked) for the `max` model at each `n`.
+const MAX_EXTRA_SEEDS: [u64; 4] = [2, 3, 4, 5];
+
 fn bench_max(c: &mut Criterion) {
     let mut g = c.benchmark_group("ball-max");
     g.sample_size(10);
     for n in 3usize..=8 {
-        let sys = grasp(n, 1000 + n as u64);
-        probe(&format!("ball-max/engine/{n}"), || {
-            largest_scale(&sys, &ForceModel::Max, &Target::Ball, &Tolerance::default()).unwrap()
-        });
-        g.bench_with_input(BenchmarkId::new("engine", n), &sys, |b, s| {
-            b.iter(|| {
-                largest_scale(
-                    black_box(s),
-                    &ForceModel::Max,
-                    &Target::Ball,
-                    &Tolerance::default(),
-                )
-                .unwrap()
-            })
-        });
+        let label = format!("ball-max/engine/{n}");
+        if wanted(&label) {
+            let sys = grasp(n, 1000 + n as u64);
+            probe(&label, || {
+                largest_scale(&sys, &ForceModel::Max, &Target::Ball, &Tolerance::default()).unwrap()
+            });
+            for s in MAX_EXTRA_SEEDS {
+                let other = grasp(n, 1000 * s + n as u64);
+                probe(&format!("{label}/seed-{s}"), || {
+                    largest_scale(
+                        &other,
+                        &ForceModel::Max,
+                        &Target::Ball,
+                        &Tolerance::default(),
+                    )
+                    .unwrap()
+                });
+            }
+            if !probe_only() {
+                g.bench_with_input(BenchmarkId::new("engine", n), &sys, |b, s| {
+                    b.iter(|| {
+                        largest_scale(
+                            black_box(s),
+                            &ForceModel::Max,
+                            &Target::Ball,
+                            &Tolerance::default(),
+                        )
+                        .unwrap()
+                    })
+                });
+            }
+        }
         // The 6561-point hull of n = 4 takes long: only with CLAMPWISE_BENCH_SLOW=1.
-        if n == 3 || (n == 4 && slow()) {
+        let label = format!("ball-max/enumeration/{n}");
+        if (n == 3 || (n == 4 && slow())) && wanted(&label) {
+            let sys = grasp(n, 1000 + n as u64);
             // ∏(m_i + 1) = 9^n Minkowski points: 729 for n = 3, 6561 for n = 4.
             let mink = minkowski_points(&sys.contacts);
-            eprintln!("ball-max/enumeration/{n}: {} points", mink.len());
-            let once = probe_value(&format!("ball-max/enumeration/{n}"), || {
-                ConvexHull::new(&mink).unwrap().min_offset()
-            });
+            eprintln!("{label}: {} points", mink.len());
+            let once = probe_value(&label, || ConvexHull::new(&mink).unwrap().min_offset());
             if once > Duration::from_secs(2) {
-                eprintln!("ball-max/enumeration/{n}: one run takes over 2 s, not benchmarked");
+                eprintln!("{label}: one run takes over 2 s, not benchmarked");
                 continue;
             }
-            g.bench_with_input(BenchmarkId::new("enumeration", n), &mink, |b, p| {
-                b.iter(|| ConvexHull::new(black_box(p)).unwrap().min_offset())
-            });
+            if !probe_only() {
+                g.bench_with_input(BenchmarkId::new("enumeration", n), &mink, |b, p| {
+                    b.iter(|| ConvexHull::new(black_box(p)).unwrap().min_offset())
+                });
+            }
         }
     }
     g.finish();

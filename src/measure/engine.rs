@@ -24,6 +24,19 @@
 //!    tolerance, or `lower ≥ ρ₀` when a threshold is given. Otherwise insert `s`: the
 //!    facets it sees (flood fill from the popped facet over neighbours, `a·s − b >
 //!    FACET_EPS·s`) are removed, the horizon ridges are coned to `s`.
+//! 4. *Refine the upper bound* when a cap (iterations, [`MAX_FACETS`]) stopped the run
+//!    before the gap was met: a local descent of `h_P(u)/h_L(u)` over directions from
+//!    the best queried direction and the lowest-key facets' normals. It only lowers the
+//!    upper bound, and every direction it evaluates is a supporting halfspace.
+//!
+//! ## Facet bookkeeping (what makes a step cheap in ℝ^{6k})
+//! A facet coned from a horizon ridge gets its normal in O(d): the ridge's orthogonal
+//! complement is spanned by the normals of the removed facet and its outside neighbour,
+//! so the new normal is their combination orthogonal to `s − r` (`r` a ridge vertex). It
+//! is kept only when its offsets over the facet's vertices agree to [`NORMAL_EPS`]·s,
+//! else the normal is recomputed by orthogonalization. New facets are connected to each
+//! other by rotating about each (d−3)-face through the removed facets (local, O(d) a
+//! step) instead of hashing all ridges; hashing remains the fallback.
 //!
 //! ## Why the bounds are certified
 //! *Upper*: for any direction `a`, `P ⊆ {x : a·x ≤ h_P(a)}`, so `λ·L ⊆ P` needs
@@ -63,6 +76,13 @@ pub const CLOSURE_EPS: f64 = 1e-10;
 /// Cap on the number of facets the engine may create (memory guard for ℝ^{6k}); when
 /// reached the bounds found so far are returned with `exact = false`.
 pub const MAX_FACETS: usize = 400_000;
+/// A facet normal obtained from its two parents' normals (the fast path of facet
+/// creation) is kept when `max a·v − min a·v` over the facet's vertices is at most
+/// `NORMAL_EPS · scale`; otherwise it is recomputed by orthogonalization.
+pub const NORMAL_EPS: f64 = 1e-14;
+/// Longest rotation about a (d−3)-face when connecting new facets (a guard; the cycle of
+/// facets about a face is short, and a ridge left open is matched by hashing).
+const WALK_CAP: usize = 1 << 16;
 
 /// Groups of points standing for `P = ⊕_j conv({0} ∪ G_j)` (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -331,6 +351,96 @@ impl TargetFn {
     }
 }
 
+impl TargetFn {
+    /// Adds a subgradient of `h_L` at `u` to `out` (`∂h_L(u)` holds the maximizing
+    /// points of `L`).
+    fn add_subgradient(&self, u: &[f64], out: &mut [f64]) {
+        let arg_add = |data: &[f64], dim: usize, out: &mut [f64], positive_only: bool| {
+            let mut best = if positive_only {
+                0.0
+            } else {
+                f64::NEG_INFINITY
+            };
+            let mut arg = None;
+            for v in data.chunks(dim.max(1)) {
+                let x = dot(v, u);
+                if x > best {
+                    best = x;
+                    arg = Some(v);
+                }
+            }
+            if let Some(v) = arg {
+                out.iter_mut().zip(v).for_each(|(o, x)| *o += x);
+            }
+        };
+        match self {
+            TargetFn::Ball => {
+                let n = dot(u, u).sqrt();
+                if n > 0.0 {
+                    out.iter_mut().zip(u).for_each(|(o, x)| *o += x / n);
+                }
+            }
+            TargetFn::Blocks(b) => {
+                for (oc, uc) in out.chunks_mut(*b).zip(u.chunks(*b)) {
+                    let n = dot(uc, uc).sqrt();
+                    if n > 0.0 {
+                        oc.iter_mut().zip(uc).for_each(|(o, x)| *o += x / n);
+                    }
+                }
+            }
+            TargetFn::Vertices { dim, data } => arg_add(data, *dim, out, false),
+            TargetFn::Sum(ls) => {
+                for (d, data) in ls {
+                    arg_add(data, *d, out, true);
+                }
+            }
+        }
+    }
+}
+
+/// Starting directions of [`Engine::refine_upper`] (the best queried direction and the
+/// normals of the lowest-key facets).
+const REFINE_STARTS: usize = 12;
+/// Descent steps per start in [`Engine::refine_upper`].
+const REFINE_STEPS: usize = 150;
+/// Backtracking halvings of one line search in [`Engine::refine_upper`].
+const REFINE_LINE_STEPS: usize = 6;
+/// Initial and smallest sampling angle (radians) of [`Engine::refine_upper`].
+const REFINE_DELTA: f64 = 1e-2;
+const REFINE_MIN_DELTA: f64 = 1e-7;
+/// Seed of the sampled directions (results are reproducible).
+const REFINE_SEED: u64 = 0x5EED_0001;
+
+/// The least-norm point of the convex hull of the rows of `g` (`d` per row) into `out`,
+/// by Frank–Wolfe with exact line search.
+fn min_norm_point(g: &[f64], d: usize, out: &mut [f64]) {
+    out.copy_from_slice(&g[..d]);
+    for _ in 0..200 {
+        let xx = dot(out, out);
+        let Some((k, xk)) = g
+            .chunks_exact(d)
+            .map(|r| dot(out, r))
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        else {
+            return;
+        };
+        let gap = xx - xk;
+        if gap <= 1e-12 * xx {
+            return;
+        }
+        let r = &g[k * d..(k + 1) * d];
+        let dd: f64 = out.iter().zip(r).map(|(x, y)| (x - y) * (x - y)).sum();
+        if dd <= 0.0 {
+            return;
+        }
+        let gamma = (gap / dd).clamp(0.0, 1.0);
+        out.iter_mut()
+            .zip(r)
+            .for_each(|(x, y)| *x += gamma * (y - *x));
+    }
+}
+
 fn max_dot(data: &[f64], dim: usize, u: &[f64]) -> f64 {
     if dim == 0 {
         return f64::NEG_INFINITY;
@@ -389,6 +499,10 @@ struct FacetWork {
     verts: Vec<u32>,
     nbr: Vec<u32>,
     guess: Vec<f64>,
+    /// Input for a facet coned from a horizon ridge: `(visible facet, outside
+    /// neighbour, position of the new vertex in verts)`. Both facets contain the ridge,
+    /// so the new normal lies in the span of their normals (the fast path).
+    parents: Option<(u32, u32, usize)>,
 }
 
 /// Scratch lists of [`Engine::insert`].
@@ -399,8 +513,11 @@ struct InsertWork {
     visible: Vec<u32>,
     horizon: Vec<(u32, usize)>,
     new: Vec<u32>,
-    /// `(hash of the ridge's vertex set, facet, position of the vertex left out)`.
-    ridges: Vec<(u64, u32, u32)>,
+    /// Open-addressing table of ridges through the new vertex: `(hash of the ridge's
+    /// vertex set, facet, position of the vertex left out)`.
+    table: Vec<(u64, u32, u32)>,
+    /// Ridges `(new facet, position)` the walk did not match.
+    left: Vec<(u32, u32)>,
 }
 
 struct Engine<'a> {
@@ -424,6 +541,9 @@ struct Engine<'a> {
     center: Vec<f64>,
     mark: Vec<u32>,
     stamp: u32,
+    /// Per-vertex stamps of [`Engine::same_ridge`].
+    vmark: Vec<u32>,
+    vstamp: u32,
     /// Phase: keys are computed only in the expansion phase.
     keyed: bool,
     heap: BinaryHeap<HeapItem>,
@@ -497,6 +617,8 @@ pub fn run_collect(
         center: vec![0.0; d],
         mark: Vec::new(),
         stamp: 0,
+        vmark: Vec::new(),
+        vstamp: 0,
         keyed: false,
         heap: BinaryHeap::new(),
         queries: 0,
@@ -716,6 +838,7 @@ impl<'a> Engine<'a> {
             mark,
             target,
             keyed,
+            scale,
             ..
         } = self;
         let FacetWork {
@@ -726,10 +849,96 @@ impl<'a> Engine<'a> {
             verts,
             nbr,
             guess,
+            parents,
         } = fw;
         let vert = |i: u32| &vx[i as usize * d..(i as usize + 1) * d];
-        // Orthonormal basis of the differences to the first vertex.
         let v0 = vert(verts[0]);
+        // Smallest and largest `a·v` over the vertices, with `a` oriented away from the
+        // centre.
+        let orient_and_offsets = |normal: &mut Vec<f64>| -> (f64, f64) {
+            if dot(normal, v0) - dot(normal, center) < 0.0 {
+                normal.iter_mut().for_each(|x| *x = -*x);
+            }
+            let mut b_min = f64::INFINITY;
+            let mut b_max = f64::NEG_INFINITY;
+            for &v in verts.iter() {
+                let o = dot(normal, vert(v));
+                b_min = b_min.min(o);
+                b_max = b_max.max(o);
+            }
+            (b_min, b_max)
+        };
+        // Fast path, O(d) plus the O(d²) check: the ridge's orthogonal complement is
+        // spanned by the normals `a_f`, `a_n` of the two facets through it, and the new
+        // normal is the combination orthogonal to `s − r` (`r` a ridge vertex). It is
+        // kept only when its offsets over all vertices agree to `NORMAL_EPS · scale`
+        // (the accuracy of a fresh orthogonalization), else the normal is recomputed.
+        let mut fast: Option<(f64, f64)> = None;
+        if let Some((f, n, apex)) = parents.take() {
+            let af = &fnormal[f as usize * d..(f as usize + 1) * d];
+            let an = &fnormal[n as usize * d..(n as usize + 1) * d];
+            let sv = vert(verts[apex]);
+            let r = vert(verts[if apex == 0 { 1 } else { 0 }]);
+            let c1 = dot(an, sv) - dot(an, r);
+            let c2 = dot(af, sv) - dot(af, r);
+            normal.clear();
+            normal.extend(af.iter().zip(an).map(|(x, y)| c1 * x - c2 * y));
+            let len = dot(normal, normal).sqrt();
+            if len > 0.0 && len.is_finite() {
+                normal.iter_mut().for_each(|x| *x /= len);
+                let (b_min, b_max) = orient_and_offsets(normal);
+                if b_max - b_min <= NORMAL_EPS * *scale {
+                    fast = Some((b_min, b_max));
+                }
+            }
+        }
+        let (b_min, b_max) = match fast {
+            Some(offsets) => offsets,
+            None => {
+                Self::normal_by_orthogonalization(
+                    d, use_guess, v0, center, verts, vx, basis, tmp, normal, aux, guess,
+                );
+                orient_and_offsets(normal)
+            }
+        };
+        let key = if *keyed {
+            ratio(b_min, target.h(normal))
+        } else {
+            0.0
+        };
+        let id = facets.len() as u32;
+        fverts.extend_from_slice(verts);
+        fnbr.extend_from_slice(nbr);
+        fnormal.extend_from_slice(normal);
+        facets.push(Facet {
+            b_min,
+            b_max,
+            key,
+            alive: true,
+        });
+        mark.push(0);
+        id
+    }
+
+    /// The unit normal of the facet spanned by `verts` into `normal`, by orthogonalizing
+    /// against the span of the vertex differences: the guess (when `use_guess`), else the
+    /// direction from the centre, else the coordinate axes (not yet oriented).
+    #[allow(clippy::too_many_arguments)]
+    fn normal_by_orthogonalization(
+        d: usize,
+        use_guess: bool,
+        v0: &[f64],
+        center: &[f64],
+        verts: &[u32],
+        vx: &[f64],
+        basis: &mut Vec<f64>,
+        tmp: &mut Vec<f64>,
+        normal: &mut Vec<f64>,
+        aux: &mut Vec<f64>,
+        guess: &[f64],
+    ) {
+        let vert = |i: u32| &vx[i as usize * d..(i as usize + 1) * d];
+        // Orthonormal basis of the differences to the first vertex.
         basis.clear();
         for &v in &verts[1..] {
             tmp.clear();
@@ -766,46 +975,26 @@ impl<'a> Engine<'a> {
         if n > 0.0 {
             normal.iter_mut().for_each(|x| *x /= n);
         }
-        // Orient away from the centre.
-        let side = dot(normal, v0) - dot(normal, center);
-        if side < 0.0 {
-            normal.iter_mut().for_each(|x| *x = -*x);
-        }
-        let mut b_min = f64::INFINITY;
-        let mut b_max = f64::NEG_INFINITY;
-        for &v in verts.iter() {
-            let o = dot(normal, vert(v));
-            b_min = b_min.min(o);
-            b_max = b_max.max(o);
-        }
-        let key = if *keyed {
-            ratio(b_min, target.h(normal))
-        } else {
-            0.0
-        };
-        let id = facets.len() as u32;
-        fverts.extend_from_slice(verts);
-        fnbr.extend_from_slice(nbr);
-        fnormal.extend_from_slice(normal);
-        facets.push(Facet {
-            b_min,
-            b_max,
-            key,
-            alive: true,
-        });
-        mark.push(0);
-        id
     }
 
     /// True when the ridge of facet `g` opposite position `j` equals the ridge of `h`
-    /// opposite `k` (both facets contain `s`).
-    fn same_ridge(&self, g: u32, j: u32, h: u32, k: u32, s: u32) -> bool {
-        let vg = self.verts(g);
-        let vh = self.verts(h);
-        let out = vh[k as usize];
-        vg.iter()
-            .enumerate()
-            .all(|(m, &v)| m == j as usize || v == s || (v != out && vh.contains(&v)))
+    /// opposite `k` (both facets contain `s`, at neither position). O(d) with vertex
+    /// stamps.
+    fn same_ridge(&mut self, g: u32, j: u32, h: u32, k: u32) -> bool {
+        let d = self.d;
+        self.vstamp = self.vstamp.wrapping_add(1);
+        if self.vstamp == 0 {
+            self.vmark.iter_mut().for_each(|m| *m = 0);
+            self.vstamp = 1;
+        }
+        let st = self.vstamp;
+        let (go, ho) = (g as usize * d, h as usize * d);
+        for m in 0..d {
+            if m != k as usize {
+                self.vmark[self.fverts[ho + m] as usize] = st;
+            }
+        }
+        (0..d).all(|m| m == j as usize || self.vmark[self.fverts[go + m] as usize] == st)
     }
 
     /// Beneath–beyond insertion of vertex `s` seen from facet `start`.
@@ -862,52 +1051,105 @@ impl<'a> Engine<'a> {
             self.fw.nbr[i] = n;
             self.fw.guess.clear();
             self.fw.guess.extend_from_slice(&self.fnormal[fo..fo + d]);
+            self.fw.parents = Some((f, n, i));
             let id = self.push_facet(true);
-            // Re-point the outside neighbour.
+            // Re-point the outside neighbour, and the removed facet's slot to the new
+            // facet (read by the walk below; removed facets are never traversed again).
             let no = n as usize * d;
             if let Some(j) = self.fnbr[no..no + d].iter().position(|&x| x == f) {
                 self.fnbr[no + j] = id;
             }
+            self.fnbr[fo + i] = id;
             w.new.push(id);
         }
-        // Connect the new facets to each other across ridges through `s`: sort the
-        // ridges by the hash of their vertex sets and match equal sets within a run.
-        w.ridges.clear();
-        let hs = mix(s);
-        for &g in &w.new {
-            let vs = self.verts(g);
-            let total = vs.iter().fold(0u64, |a, &v| a.wrapping_add(mix(v)));
-            for (j, &v) in vs.iter().enumerate() {
-                if v != s {
-                    let h = total.wrapping_sub(mix(v)).wrapping_sub(hs);
-                    w.ridges.push((h, g, j as u32));
+        // Connect the new facets to each other across ridges through `s`. The new facet
+        // `g` of horizon ridge `(f, i)` meets its neighbour across the ridge opposite
+        // position `j` in the (d−3)-face `R = verts(f) ∖ {v_i, v_j}`: rotate about `R`
+        // through removed facets, starting across `f`'s ridge opposite `j`, until a
+        // slot points to a new facet (a horizon ridge). O(d) per step and local; any
+        // ridge the walk cannot close (inconsistent visibility) is matched by hashing.
+        let first_new = w.new.first().copied().unwrap_or(u32::MAX);
+        w.left.clear();
+        for a in 0..w.new.len() {
+            let g = w.new[a];
+            let (f, i) = w.horizon[a];
+            for j in 0..d {
+                if j == i || self.fnbr[g as usize * d + j] != u32::MAX {
+                    continue;
+                }
+                let (mut cur, mut keep, mut drop) = (f as usize, i, j);
+                let mut found = None;
+                for _ in 0..WALK_CAP {
+                    let nxt = self.fnbr[cur * d + drop];
+                    if nxt == u32::MAX {
+                        break;
+                    }
+                    if nxt >= first_new {
+                        found = Some((nxt, keep));
+                        break;
+                    }
+                    let nx = nxt as usize;
+                    if self.mark[nx] != vis {
+                        break;
+                    }
+                    let kv = self.fverts[cur * d + keep];
+                    let q = self.fnbr[nx * d..(nx + 1) * d]
+                        .iter()
+                        .position(|&x| x as usize == cur);
+                    let p = self.fverts[nx * d..(nx + 1) * d]
+                        .iter()
+                        .position(|&x| x == kv);
+                    let (Some(q), Some(p)) = (q, p) else {
+                        break;
+                    };
+                    (cur, keep, drop) = (nx, q, p);
+                }
+                match found {
+                    Some((h, k)) if h != g && self.fnbr[h as usize * d + k] == u32::MAX => {
+                        self.fnbr[g as usize * d + j] = h;
+                        self.fnbr[h as usize * d + k] = g;
+                    }
+                    _ => w.left.push((g, j as u32)),
                 }
             }
         }
-        w.ridges.sort_unstable();
-        let mut a = 0;
-        while a < w.ridges.len() {
-            let mut b = a + 1;
-            while b < w.ridges.len() && w.ridges[b].0 == w.ridges[a].0 {
-                b += 1;
+        // Fallback: an open-addressing table keyed by the hash of each left ridge's
+        // vertex set; equal hashes are confirmed by comparing the vertex sets.
+        if self.vmark.len() < self.vertex_count() {
+            self.vmark.resize(self.vertex_count(), 0);
+        }
+        let count = w.left.len();
+        let size = (2 * count).next_power_of_two().max(4);
+        let mask = size - 1;
+        const EMPTY: u32 = u32::MAX;
+        const USED: u32 = u32::MAX - 1;
+        w.table.clear();
+        w.table.resize(size, (0, EMPTY, 0));
+        let hs = mix(s);
+        for a in 0..w.left.len() {
+            let (g, j) = w.left[a];
+            let j = j as usize;
+            if self.fnbr[g as usize * d + j] != u32::MAX {
+                continue;
             }
-            for p in a..b {
-                let (_, g, j) = w.ridges[p];
-                if g == u32::MAX {
-                    continue;
+            let vs = self.verts(g);
+            let total = vs.iter().fold(0u64, |acc, &v| acc.wrapping_add(mix(v)));
+            let h = total.wrapping_sub(mix(vs[j])).wrapping_sub(hs);
+            let mut slot = (h as usize) & mask;
+            loop {
+                let (th, tg, tk) = w.table[slot];
+                if tg == EMPTY {
+                    w.table[slot] = (h, g, j as u32);
+                    break;
                 }
-                for q in p + 1..b {
-                    let (_, h, k) = w.ridges[q];
-                    if h != u32::MAX && self.same_ridge(g, j, h, k, s) {
-                        self.fnbr[g as usize * d + j as usize] = h;
-                        self.fnbr[h as usize * d + k as usize] = g;
-                        w.ridges[p].1 = u32::MAX;
-                        w.ridges[q].1 = u32::MAX;
-                        break;
-                    }
+                if th == h && tg != USED && self.same_ridge(g, j as u32, tg, tk) {
+                    self.fnbr[g as usize * d + j] = tg;
+                    self.fnbr[tg as usize * d + tk as usize] = g;
+                    w.table[slot].1 = USED;
+                    break;
                 }
+                slot = (slot + 1) & mask;
             }
-            a = b;
         }
         for &g in &w.new {
             let f = &self.facets[g as usize];
@@ -956,6 +1198,113 @@ impl<'a> Engine<'a> {
         }
     }
 
+    /// `(φ(u), tangent gradient of φ at unit u)` with `φ = h_P/h_L` (a gradient of the
+    /// piece active at `u`); `φ = +∞` when `h_L(u) ≤ 0`.
+    fn phi_grad(&mut self, u: &[f64], point: &mut [f64], grad: &mut [f64]) -> f64 {
+        self.queries += 1;
+        let mut chosen = std::mem::take(&mut self.chosen);
+        let h = self.set.support_into(u, point, &mut chosen);
+        self.chosen = chosen;
+        let hl = self.target.h(u);
+        let phi = ratio(h, hl);
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        if phi.is_finite() {
+            self.target.add_subgradient(u, grad);
+            grad.iter_mut()
+                .zip(point.iter())
+                .for_each(|(g, p)| *g = (p - phi * *g) / hl);
+            let c = dot(grad, u);
+            grad.iter_mut().zip(u).for_each(|(g, x)| *g -= c * x);
+        }
+        phi
+    }
+
+    /// Tightens the upper bound when the expansion stopped on a cap: a descent of
+    /// `φ(u) = h_P(u)/h_L(u)` over unit directions from `starts` by gradient sampling
+    /// (the step follows the least-norm convex combination of the gradients at `u` and
+    /// at `d + 1` seeded random directions within an angle `δ`, which crosses the kinks
+    /// of the piecewise-smooth `φ`; a step is kept only when it lowers `φ`, and `δ`
+    /// shrinks when none does). Every direction evaluated is a supporting halfspace of
+    /// `P`, so the result stays a certified upper bound. Returns the smallest `φ` seen
+    /// (at most `upper`).
+    fn refine_upper(&mut self, starts: &[Vec<f64>], mut upper: f64) -> f64 {
+        use rand::{Rng, SeedableRng};
+        let d = self.d;
+        let m = d + 2;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(REFINE_SEED);
+        let mut point = vec![0.0; d];
+        let mut grads = vec![0.0; m * d];
+        let mut trial = vec![0.0; d];
+        let mut tg = vec![0.0; d];
+        let mut q = vec![0.0; d];
+        for u0 in starts {
+            let n0 = dot(u0, u0).sqrt();
+            if !(n0 > 0.0 && n0.is_finite()) {
+                continue;
+            }
+            let mut u: Vec<f64> = u0.iter().map(|x| x / n0).collect();
+            let mut phi = self.phi_grad(&u, &mut point, &mut grads[..d]);
+            if !phi.is_finite() {
+                continue;
+            }
+            upper = upper.min(phi);
+            let mut delta = REFINE_DELTA;
+            for _ in 0..REFINE_STEPS {
+                // Gradients at u (row 0, fresh) and at sampled nearby directions,
+                // projected on the tangent space at u.
+                let _ = self.phi_grad(&u, &mut point, &mut grads[..d]);
+                for k in 1..m {
+                    trial
+                        .iter_mut()
+                        .for_each(|t| *t = rng.random_range(-1.0..1.0));
+                    let c = dot(&trial, &u);
+                    trial.iter_mut().zip(&u).for_each(|(t, x)| *t -= c * x);
+                    let tn = dot(&trial, &trial).sqrt().max(f64::MIN_POSITIVE);
+                    trial
+                        .iter_mut()
+                        .zip(&u)
+                        .for_each(|(t, x)| *t = x + delta * *t / tn);
+                    let tn = dot(&trial, &trial).sqrt();
+                    trial.iter_mut().for_each(|t| *t /= tn);
+                    let row = &mut grads[k * d..(k + 1) * d];
+                    let _ = self.phi_grad(&trial, &mut tg, row);
+                    let c = dot(row, &u);
+                    row.iter_mut().zip(&u).for_each(|(g, x)| *g -= c * x);
+                }
+                min_norm_point(&grads, d, &mut q);
+                let qn = dot(&q, &q).sqrt();
+                let mut improved = false;
+                if qn > 0.0 && qn.is_finite() {
+                    let mut t = 4.0 * delta;
+                    for _ in 0..REFINE_LINE_STEPS {
+                        trial
+                            .iter_mut()
+                            .zip(u.iter().zip(&q))
+                            .for_each(|(o, (x, g))| *o = x - t * g / qn);
+                        let tn = dot(&trial, &trial).sqrt();
+                        trial.iter_mut().for_each(|o| *o /= tn);
+                        let p = self.phi_grad(&trial, &mut tg, &mut grads[d..2 * d]);
+                        if p < phi {
+                            phi = p;
+                            std::mem::swap(&mut u, &mut trial);
+                            improved = true;
+                            break;
+                        }
+                        t *= 0.5;
+                    }
+                }
+                upper = upper.min(phi);
+                if !improved {
+                    delta *= 0.1;
+                    if delta < REFINE_MIN_DELTA {
+                        break;
+                    }
+                }
+            }
+        }
+        upper
+    }
+
     fn expand(
         mut self,
         tol: &Tolerance,
@@ -977,6 +1326,7 @@ impl<'a> Engine<'a> {
         }
         let eps = FACET_EPS * self.scale;
         let mut upper = f64::INFINITY;
+        let mut best_dir: Vec<f64> = Vec::new();
         let mut reached = false;
         let mut confirmed = false;
         let mut last: Option<(u32, f64)> = None;
@@ -993,7 +1343,11 @@ impl<'a> Engine<'a> {
             }
             let hl = self.target.h(self.normal(f));
             let (h, s) = self.query_normal(f);
-            upper = upper.min(ratio(h, hl));
+            if ratio(h, hl) < upper {
+                upper = ratio(h, hl);
+                best_dir.clear();
+                best_dir.extend_from_slice(self.normal(f));
+            }
             let excess = h - self.facets[f as usize].b_max;
             if excess <= eps {
                 confirmed = true;
@@ -1005,6 +1359,22 @@ impl<'a> Engine<'a> {
             let gap_ok = upper - lower <= tol.rel_gap * upper;
             if gap_ok || self.queries >= tol.max_iterations || self.facets.len() >= MAX_FACETS {
                 self.drop_last();
+                if !gap_ok {
+                    // Stopped on a cap: tighten the upper bound from the best queried
+                    // direction and the lowest-key facets.
+                    let mut starts = vec![best_dir.clone()];
+                    starts.push(self.normal(f).to_vec());
+                    let mut popped = Vec::new();
+                    while starts.len() < REFINE_STARTS {
+                        let Some(item) = self.heap.pop() else { break };
+                        if self.facets[item.1 as usize].alive {
+                            starts.push(self.normal(item.1).to_vec());
+                        }
+                        popped.push(item);
+                    }
+                    self.heap.extend(popped);
+                    upper = self.refine_upper(&starts, upper);
+                }
                 self.heap.push(HeapItem(key, f));
                 last = Some((f, f64::NAN));
                 break;

@@ -28,8 +28,16 @@
 //! resisted without closure (a part resting on supports resists gravity), so when the
 //! grasp is not in closure the task measure is computed by one ray-shooting LP per load
 //! ([`polytope::task_lp`]) and may be positive.
+//!
+//! ## High dimension
+//! In ℝ^{6k} the engine may stop at its gap or iteration cap, or give up before it has
+//! enclosed the origin. For `ball` and `ball-k` the bounds are then tightened with the
+//! axis rays of [`cross`] (2d LPs, certified both ways), for an assembly's `nasty` with
+//! one LP per boundary vertex ([`cross::summand_bounds`]); both also prove closure when
+//! the engine could not.
 
 pub mod ball;
+pub mod cross;
 pub mod ellipsoid;
 pub mod engine;
 pub mod forces;
@@ -369,6 +377,23 @@ pub fn measure(
         }
     };
     let mut res = engine::run(&support, &target, &opts.tolerance, None);
+    if matches!(
+        kind,
+        MeasureKind::Ball | MeasureKind::BallK | MeasureKind::Nasty
+    ) && (!res.bounds.exact || (!res.closure && dim > cross::ENGINE_CLOSURE_DIM))
+    {
+        // The engine stopped at its gap or caps (ℝ^{6k}): tighten with the LP bounds,
+        // which also prove closure when the engine gave up before enclosing the origin.
+        if let Some(axis) = cross::lp_bounds(&support, &target)? {
+            if !res.closure && axis.lower > 0.0 {
+                res.closure = true;
+                res.separating = None;
+                res.bounds = axis;
+            } else if res.closure {
+                res.bounds = cross::tighten(res.bounds, Some(axis));
+            }
+        }
+    }
     if kind == MeasureKind::Task && !res.closure {
         if let Target::Polytope(vs) = &target {
             let lp = polytope::task_lp(&support, vs)?;

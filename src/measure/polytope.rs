@@ -188,6 +188,24 @@ pub fn task_lp(set: &SupportSet, vertices: &[DVector<f64>]) -> Result<f64, Measu
 /// LP in `x = [λ, f_1..f_n]`: minimize `−λ` s.t. `λ q − Σ f_i w_i = 0`, `Σ_{i∈g} f_i ≤ 1`
 /// per group, `f ≥ 0`, `λ ≥ 0`.
 fn ray_lp(set: &SupportSet, q: &DVector<f64>) -> Result<f64, MeasureError> {
+    ray_shot(set, q).map(|r| r.lambda)
+}
+
+/// The solution of one ray-shooting LP ([`ray_shot`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RayShot {
+    /// `λ(q)` as the solver returned it (not certified: see `forces` and `dual`).
+    pub lambda: f64,
+    /// The finger forces `f_i ≥ 0`, one per point of the set in [`SupportSet::group_points`]
+    /// order (solver values: a caller needing a point of `P` exactly clips and rescales).
+    pub forces: Vec<f64>,
+    /// The dual of the equality rows: up to sign the normal of the face of `P` the ray
+    /// leaves through.
+    pub dual: Vec<f64>,
+}
+
+/// The ray-shooting LP `max{λ : λ·q ∈ P}` with its primal forces and dual (see [`ray_lp`]).
+pub fn ray_shot(set: &SupportSet, q: &DVector<f64>) -> Result<RayShot, MeasureError> {
     let d = set.dim();
     let n = set.len();
     let groups = set.group_points();
@@ -259,7 +277,11 @@ fn ray_lp(set: &SupportSet, q: &DVector<f64>) -> Result<f64, MeasureError> {
         })?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x[0].max(0.0)),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(RayShot {
+            lambda: solver.solution.x[0].max(0.0),
+            forces: solver.solution.x[1..].to_vec(),
+            dual: solver.solution.z[..d].to_vec(),
+        }),
         s => Err(MeasureError::Solver {
             routine: "ray-shooting LP",
             message: format!("status {s:?}"),

@@ -447,7 +447,9 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
     let c = 8;
     let mut face_q = Vec::new();
     let mut sample_q = Vec::new();
+    let mut face_secs = 0.0;
     for seed in 0..3 {
+        let t0 = std::time::Instant::now();
         let f = face_cover(
             &mesh,
             &frame,
@@ -457,7 +459,16 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
             None,
             &CoverOptions::with_seed(seed),
         );
+        face_secs += t0.elapsed().as_secs_f64();
         assert!(f.found, "{f:?}");
+        eprintln!(
+            "seed {seed}: {} fingers ({} before pruning), {} iterations ({} successful), {} regions",
+            f.contacts.len(),
+            f.size_before_pruning,
+            f.iterations,
+            f.successful_iterations,
+            f.regions
+        );
         // Every finger lies on a triangle of the part, pushing along its inward normal.
         for (p, n) in &f.contacts {
             let p = nalgebra::Point3::new(p[0], p[1], p[2]);
@@ -520,6 +531,15 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
         .unwrap();
         sample_q.push(recheck(&cands, &r.indices, &Gauge::Ball));
     }
-    eprintln!("MaxScale c = {c} on the L-bracket: faces {face_q:?}, fixed sample {sample_q:?}");
-    assert!(face_q.iter().all(|&q| q > 0.0));
+    eprintln!(
+        "MaxScale c = {c} on the L-bracket: faces {face_q:?} ({face_secs:.2} s), fixed sample {sample_q:?}"
+    );
+    // Fingers may go anywhere on the faces: for every seed the face version reaches at
+    // least the quality of the fixed sample (measured: about 0.515 against 0.27–0.34).
+    for (f, s) in face_q.iter().zip(&sample_q) {
+        assert!(
+            *f > 0.0 && *f >= *s,
+            "faces {face_q:?} vs fixed sample {sample_q:?}"
+        );
+    }
 }

@@ -334,7 +334,6 @@ fn three_part_assembly_plans_with_part_contacts() {
 }
 
 #[test]
-#[ignore = "open (issue 5): the 4-part job in R^24 comes out infeasible and selection takes minutes"]
 fn four_part_assembly_plans_and_reverifies() {
     // A base plate with three blocks standing on it, four STL parts with poses: ℝ^24.
     let dir = tempfile::tempdir().expect("temp dir");
@@ -380,6 +379,16 @@ fn four_part_assembly_plans_and_reverifies() {
         assert_eq!(n, 4, "plate-block{j}");
     }
     assert_eq!(doc.locating.as_ref().map(|l| l.dimension), Some(24));
+    // Every block needs holding down: at least one element acts on each block.
+    for j in 1..4 {
+        assert!(
+            doc.contacts
+                .iter()
+                .any(|c| c.body == j && c.source.starts_with('E')),
+            "block{j} has no element: {:?}",
+            doc.contacts
+        );
+    }
 }
 
 #[test]

@@ -8,16 +8,23 @@
 //! wrench space, and a hyperplane `a·w = b` of wrench space cuts a triangle along the line
 //! `a_f·n − b + (n × a_τ)·(p − m)/ℓ = 0`. The algorithm keeps a list of *regions* (convex
 //! polygons inside the triangles), starting with the triangles themselves:
-//! - a region is sampled with `Pr = 1 − (1 − w·A/W)^s` (`A` its area, `W = Σ w·A`), and
-//!   contributes the contact at its centroid;
+//! - the sample `R` is `⌈s⌉` draws from the density `w·dA/W` on the boundary: a region
+//!   with probability `w·A/W` (`A` its area, `W = Σ w·A`), then a uniform random point of
+//!   it, so a region is in `R` with `Pr = 1 − (1 − w·A/W)^s` as in the thesis, and one
+//!   drawn several times contributes several distinct contacts;
 //! - FIND BAD FACET runs on the sampled contacts' wrenches as for points;
 //! - `U_F` is the part of the regions beyond the bad facet's hyperplane: regions are split
 //!   along the line, and `w(U_F) = Σ w·A` over the parts beyond it; on a successful
 //!   iteration (`w(U_F) ≤ W/(kc)`) those parts' weights are doubled.
 //!
-//! The thesis leaves open how to pick the point of a region; the centroid is used. The
-//! limits on iterations are those of FIND COVER for the number of triangles `n`. The
-//! cover found is pruned like any other ([`super::find_cover::prune`]).
+//! The thesis leaves open how to pick the point of a region; a uniform random point is
+//! used. (An earlier version took each sampled region's centroid: with `s` far above the
+//! number of regions every region was sampled every time, so `R` was the same few
+//! centroids, far from the edges and corners where the large torques are, and MaxScale
+//! reached 0.150 on the L-bracket where a fixed sample of 80 boundary points reaches
+//! 0.27–0.34; the random points reach about 0.515.) The limits on iterations are those of
+//! FIND COVER for the number of triangles `n`. The cover found is pruned like any other
+//! ([`super::find_cover::prune`]).
 //!
 //! ## Sampled boundaries
 //! [`sample_boundary`] draws area-weighted points of a mesh's triangles (seeded), and
@@ -257,6 +264,66 @@ fn split(
     (pos, neg)
 }
 
+/// A uniform random point of a convex polygon (fan triangles chosen by area).
+fn point_in_polygon(poly: &[Point3<f64>], rng: &mut ChaCha8Rng) -> Point3<f64> {
+    let fan: Vec<f64> = (1..poly.len().saturating_sub(1))
+        .map(|i| 0.5 * (poly[i] - poly[0]).cross(&(poly[i + 1] - poly[0])).norm())
+        .collect();
+    let total: f64 = fan.iter().sum();
+    if fan.is_empty() || total.is_nan() || total <= 0.0 {
+        return polygon_centroid(poly);
+    }
+    let mut x = rng.random::<f64>() * total;
+    let mut i = fan.len() - 1;
+    for (j, a) in fan.iter().enumerate() {
+        if x < *a {
+            i = j;
+            break;
+        }
+        x -= a;
+    }
+    let (a, b, c) = (poly[0], poly[i + 1], poly[i + 2]);
+    let (mut u, mut v) = (rng.random::<f64>(), rng.random::<f64>());
+    if u + v > 1.0 {
+        (u, v) = (1.0 - u, 1.0 - v);
+    }
+    a + (b - a) * u + (c - a) * v
+}
+
+/// The sample `R` of one FIND COVER iteration over regions: `⌈s⌉` independent draws from
+/// the density `w·dA / W` on the boundary (a region with probability `w·A/W`, then a
+/// uniform point of it). This is the continuous form of the thesis's sampling: `s` draws
+/// with replacement put a region into `R` with `Pr = 1 − (1 − w·A/W)^s`; a region drawn
+/// several times contributes several distinct points, so `|R| = ⌈s⌉` points spread over the
+/// faces, never only a handful of region representatives.
+fn sample_points(
+    regions: &[Region],
+    mesh: &TriMesh,
+    s: f64,
+    rng: &mut ChaCha8Rng,
+) -> Vec<PointNormal> {
+    let mut cum = Vec::with_capacity(regions.len());
+    let mut acc = 0.0;
+    for r in regions {
+        acc += r.weight * r.area;
+        cum.push(acc);
+    }
+    if regions.is_empty() || acc.is_nan() || acc <= 0.0 {
+        return vec![];
+    }
+    (0..s.ceil() as usize)
+        .map(|_| {
+            let x = rng.random::<f64>() * acc;
+            let j = cum.partition_point(|&c| c <= x).min(regions.len() - 1);
+            let r = &regions[j];
+            (
+                point_in_polygon(&r.polygon, rng),
+                -mesh.triangle_normal(r.triangle),
+            )
+        })
+        .collect()
+}
+
 /// A contact point with its inward normal.
 type PointNormal = (Point3<f64>, Vector3<f64>);
 
@@ -323,19 +390,7 @@ pub fn face_cover(
     while successful < limit && iterations < cap {
         iterations += 1;
         let total: f64 = regions.iter().map(|r| r.weight * r.area).sum();
-        let mut chosen: Vec<(Point3<f64>, Vector3<f64>)> = Vec::new();
-        for r in &regions {
-            let f = (r.weight * r.area / total).min(1.0);
-            let pr = if f >= 1.0 {
-                1.0
-            } else {
-                -(s * (-f).ln_1p()).exp_m1()
-            };
-            if rng.random::<f64>() < pr {
-                let nrm = -mesh.triangle_normal(r.triangle);
-                chosen.push((polygon_centroid(&r.polygon), nrm));
-            }
-        }
+        let chosen = sample_points(&regions, mesh, s, &mut rng);
         if chosen.is_empty() {
             continue;
         }

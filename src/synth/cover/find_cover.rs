@@ -8,7 +8,7 @@ use super::oracle::{
     BadFacet, BadFacetOracle, Gauge, OracleAnswer, EXACT_RECHECK_MAX_DIM, SEE_TOL,
 };
 use super::{
-    finite, quality, size_bound, Candidates, CoverError, CoverOptions, CoverResult, RoundReport,
+    finite, size_bound, Candidates, CoverError, CoverOptions, CoverResult, RoundReport,
     QUALITY_SLACK,
 };
 
@@ -42,16 +42,31 @@ pub struct FindCoverOutcome {
     pub sample_size: f64,
 }
 
-/// Extra samples drawn with a round's final weights to form the pool of
+/// Extra samples drawn with a round's final weights to form one pool of
 /// [`refine`] (together with the cover `R` itself). Measured on the ℝ⁶ benchmark
-/// (n = 10⁴): 16 samples reach the greedy baseline's size where 4 or 8 stay 1.3–1.5×
-/// above it; the shortlist keeps the larger pool cheap.
-pub const REFINE_SAMPLES: usize = 16;
+/// (n = 10⁴, seeds 1–12, with [`exchange`]): 32 samples left every seed at most 8 where
+/// 16 left one at 9; the shortlist keeps a larger pool cheap (a pool costs one linear
+/// scan per greedy step).
+pub const REFINE_SAMPLES: usize = 32;
 
 /// Candidates evaluated per step of the greedy inside [`refine`]: the ones reaching
 /// farthest beyond the current nearest facet ([`super::baselines::greedy_cover_shortlist`]).
 /// 12 and 24 gave the same sizes on the ℝ⁶ benchmark; 12 costs half.
 pub const REFINE_SHORTLIST: usize = 12;
+
+/// Pools (greedy starts) [`polish`] tries, each of [`REFINE_SAMPLES`] samples. On the ℝ⁶
+/// benchmark (n = 10⁴, seeds 1–12) the final pipeline (the smallest start, then one
+/// exchange search) gives sizes 6–8, mean 6.6 (greedy: 6–8), in 0.7–1.2 s; an exchange
+/// search on every start gave 6–7 but took 2–3.5 s, too close to the greedy's time.
+pub const REFINE_STARTS: usize = 3;
+
+/// Candidates of `U` tried per pair in [`exchange`]: the ones reaching farthest beyond
+/// the nearest facet of the set without the pair.
+pub const EXCHANGE_SHORTLIST: usize = 8;
+
+/// Threshold oracle calls [`exchange`] may spend (a bound on its cost; the search stops
+/// with the best set so far).
+pub const EXCHANGE_MAX_CALLS: usize = 4_000;
 
 /// The pool for [`refine`]: `cover` and [`REFINE_SAMPLES`] more samples drawn with the
 /// round's final weights (the reweighted distribution of FIND COVER), ascending.
@@ -66,6 +81,39 @@ pub fn refine_pool(out: &FindCoverOutcome, cover: &[usize], rng: &mut ChaCha8Rng
     pool.sort_unstable();
     pool.dedup();
     pool
+}
+
+/// [`REFINE_STARTS`] pools of [`refine_pool`], drawn one after the other.
+pub fn refine_pools(
+    out: &FindCoverOutcome,
+    cover: &[usize],
+    rng: &mut ChaCha8Rng,
+) -> Vec<Vec<usize>> {
+    (0..REFINE_STARTS)
+        .map(|_| refine_pool(out, cover, rng))
+        .collect()
+}
+
+/// All of pruning for a cover `start` of `target·L`: backward elimination ([`prune`]),
+/// then for each pool a greedy over it ([`refine`]); the smallest of these sets (ties: the
+/// earliest, backward elimination first) goes through the 2-for-1 [`exchange`] search.
+/// Ascending.
+pub fn polish(
+    cands: &Candidates,
+    oracle: &dyn BadFacetOracle,
+    start: &[usize],
+    pools: &[Vec<usize>],
+    target: f64,
+) -> Vec<usize> {
+    let pruned = prune(cands, oracle, start, target);
+    let mut best = pruned.clone();
+    for pool in pools {
+        let r = refine(cands, oracle, pool, target, pruned.clone());
+        if r.len() < best.len() {
+            best = r;
+        }
+    }
+    exchange(cands, oracle, target, best)
 }
 
 /// Weights kept below this are renormalized (only ratios matter).
@@ -134,6 +182,7 @@ pub fn find_cover(
         failed_early: false,
     };
     let mut best: Option<(f64, Vec<usize>, Vec<usize>)> = None;
+    let mut last: Option<(Vec<usize>, OracleAnswer)> = None;
     // True weights are w · 2^log2_scale (renormalization keeps w finite).
     let mut log2_scale = 0.0f64;
     while report.successful_iterations < limit && report.iterations < cap {
@@ -146,7 +195,16 @@ pub fn find_cover(
             Mode::MinCover { target } => Some(target),
             Mode::MaxScale => None,
         };
-        let answer = oracle.find_bad_facet(&pts, threshold);
+        // When s ≥ n nearly every sample is all of U: the same R gives the same answer
+        // (the oracle is deterministic), so ask only when R changed.
+        let answer = match &last {
+            Some((lr, la)) if *lr == r => la.clone(),
+            _ => {
+                let a = oracle.find_bad_facet(&pts, threshold);
+                last = Some((r.clone(), a.clone()));
+                a
+            }
+        };
         let certificate = |support: &[usize]| {
             let mut v: Vec<usize> = support.iter().map(|&i| owners[i]).collect();
             v.sort_unstable();
@@ -288,10 +346,14 @@ pub fn cover_sizes(d: usize, n: usize, max_group: usize) -> Vec<usize> {
     out
 }
 
-/// OPTIMAL COVER with pruning: see [`super::min_cover`].
+/// A FIND COVER success: the sample `R`, the oracle's certificate, the refine pools.
+type FoundCover = (Vec<usize>, Vec<usize>, Vec<Vec<usize>>);
+
+/// OPTIMAL COVER with pruning: see [`super::min_cover`]. Every quality in the result is
+/// `oracle`'s (the oracle's own target; `_gauge` is the same set, kept for the callers).
 pub fn optimal_cover(
     cands: &Candidates,
-    gauge: &Gauge,
+    _gauge: &Gauge,
     oracle: &dyn BadFacetOracle,
     target: f64,
     opts: &CoverOptions,
@@ -321,7 +383,7 @@ pub fn optimal_cover(
     }
     // A certified lower bound (≥ target) for U; exact values on all of U are costly.
     result.quality_of_all = finite(u_answer.quality());
-    let mut found: Option<(Vec<usize>, Vec<usize>, Vec<usize>)> = None;
+    let mut found: Option<FoundCover> = None;
     let max_group = cands.groups.iter().map(Vec::len).max().unwrap_or(1);
     for c in cover_sizes(cands.dim, cands.len(), max_group) {
         let out = find_cover(cands, oracle, c, Mode::MinCover { target }, opts, &mut rng);
@@ -331,31 +393,31 @@ pub fn optimal_cover(
         result.bound = size_bound(c, cands.dim);
         result.rounds.push(out.report.clone());
         if let Some(cover) = out.cover.clone() {
-            let pool = refine_pool(&out, &cover, &mut rng);
-            found = Some((cover, out.certificate, pool));
+            let pools = refine_pools(&out, &cover, &mut rng);
+            found = Some((cover, out.certificate, pools));
             break;
         }
     }
     // U itself covers: the fallback when every round ran out of iterations.
-    let (cover, certificate, pool) =
-        found.unwrap_or_else(|| (all.clone(), all.clone(), all.clone()));
+    let (cover, certificate, pools) =
+        found.unwrap_or_else(|| (all.clone(), all.clone(), vec![all.clone()]));
     result.found = true;
-    result.quality_before_pruning = quality(cands, &cover, gauge);
+    result.quality_before_pruning = finite(oracle.quality(&cands.points_of(&cover)));
     result.indices = if opts.prune {
-        let pruned = prune(cands, oracle, &certificate, target);
-        refine(cands, oracle, &pool, target, pruned)
+        polish(cands, oracle, &certificate, &pools, target)
     } else {
         cover.clone()
     };
     result.indices_before_pruning = cover;
-    result.quality = quality(cands, &result.indices, gauge);
+    result.quality = finite(oracle.quality(&cands.points_of(&result.indices)));
     Ok(result)
 }
 
-/// MaxScale with pruning: see [`super::max_scale`].
+/// MaxScale with pruning: see [`super::max_scale`]. Qualities are `oracle`'s, as in
+/// [`optimal_cover`].
 pub fn max_scale_cover(
     cands: &Candidates,
-    gauge: &Gauge,
+    _gauge: &Gauge,
     oracle: &dyn BadFacetOracle,
     size: usize,
     opts: &CoverOptions,
@@ -363,7 +425,7 @@ pub fn max_scale_cover(
     let all: Vec<usize> = (0..cands.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let out = find_cover(cands, oracle, size, Mode::MaxScale, opts, &mut rng);
-    let q_all = quality(cands, &all, gauge);
+    let q_all = finite(oracle.quality(&cands.points_of(&all)));
     let mut result = CoverResult {
         found: false,
         indices: vec![],
@@ -381,19 +443,18 @@ pub fn max_scale_cover(
     let Some(cover) = out.cover.clone() else {
         return Ok(result);
     };
-    let pool = refine_pool(&out, &cover, &mut rng);
+    let pools = refine_pools(&out, &cover, &mut rng);
     result.found = out.scale > 0.0;
-    result.quality_before_pruning = quality(cands, &cover, gauge);
+    result.quality_before_pruning = finite(oracle.quality(&cands.points_of(&cover)));
     let keep =
         result.quality_before_pruning - QUALITY_SLACK * (1.0 + result.quality_before_pruning.abs());
     result.indices = if opts.prune && result.found {
-        let pruned = prune(cands, oracle, &cover, keep);
-        refine(cands, oracle, &pool, keep, pruned)
+        polish(cands, oracle, &cover, &pools, keep)
     } else {
         cover.clone()
     };
     result.indices_before_pruning = cover;
-    result.quality = quality(cands, &result.indices, gauge);
+    result.quality = finite(oracle.quality(&cands.points_of(&result.indices)));
     Ok(result)
 }
 
@@ -521,6 +582,116 @@ pub fn refine(
     } else {
         pruned
     }
+}
+
+/// The last step of pruning: a 2-for-1 exchange search. For each pair `{i, j}` of the
+/// set (ascending), the set without the pair either still covers `target·L` (both go), or
+/// the oracle's bad facet of it ranks the candidates of all of `U` by how far they reach
+/// beyond it, and the [`EXCHANGE_SHORTLIST`] farthest are tried in its place; the first
+/// that covers replaces the pair (the result shrunk to the oracle's certificate), and the
+/// search restarts, until no pair can go or [`EXCHANGE_MAX_CALLS`] threshold calls are
+/// spent. Backward elimination and the greedy both stop at sets from which no *single*
+/// candidate can go; this escapes some of them at the price of a few hundred threshold
+/// calls on sets of a handful of candidates. Skipped in dimensions above
+/// [`EXACT_RECHECK_MAX_DIM`] (threshold calls there cost up to seconds). Deterministic;
+/// returns an ascending list, never larger than `set`, covering `target·L` when `set` does.
+pub fn exchange(
+    cands: &Candidates,
+    oracle: &dyn BadFacetOracle,
+    target: f64,
+    set: Vec<usize>,
+) -> Vec<usize> {
+    if cands.dim > EXACT_RECHECK_MAX_DIM || set.len() < 2 {
+        return set;
+    }
+    let mut set = set;
+    set.sort_unstable();
+    set.dedup();
+    let calls = std::cell::Cell::new(0usize);
+    let ask = |s: &[usize]| -> OracleAnswer {
+        calls.set(calls.get() + 1);
+        oracle.find_bad_facet(&cands.points_of(s), Some(target))
+    };
+    let certificate = |s: &[usize], support: &[usize]| -> Vec<usize> {
+        let owners = cands.owners_of(s);
+        let mut v: Vec<usize> = support.iter().map(|&k| owners[k]).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    'restart: loop {
+        for a in 0..set.len() {
+            for b in a + 1..set.len() {
+                if calls.get() >= EXCHANGE_MAX_CALLS {
+                    return set;
+                }
+                let rest: Vec<usize> = set
+                    .iter()
+                    .enumerate()
+                    .filter(|&(k, _)| k != a && k != b)
+                    .map(|(_, &i)| i)
+                    .collect();
+                let facet = match ask(&rest) {
+                    OracleAnswer::Covered { support, .. } => {
+                        set = certificate(&rest, &support);
+                        continue 'restart;
+                    }
+                    OracleAnswer::Bad { facet, .. } => facet,
+                };
+                if facet.normal.len() != cands.dim {
+                    continue;
+                }
+                for p in farthest_beyond(cands, &facet, &set, EXCHANGE_SHORTLIST) {
+                    if calls.get() >= EXCHANGE_MAX_CALLS {
+                        return set;
+                    }
+                    let mut with: Vec<usize> = rest.clone();
+                    with.push(p);
+                    with.sort_unstable();
+                    if let OracleAnswer::Covered { support, .. } = ask(&with) {
+                        set = certificate(&with, &support);
+                        continue 'restart;
+                    }
+                }
+            }
+        }
+        return set;
+    }
+}
+
+/// The `m` candidates outside `exclude` (ascending) reaching farthest beyond `facet`
+/// (`max_p a·p − b > SEE_TOL`), farthest first (ties: lower index).
+fn farthest_beyond(
+    cands: &Candidates,
+    facet: &BadFacet,
+    exclude: &[usize],
+    m: usize,
+) -> Vec<usize> {
+    let reach = |i: usize| -> (f64, usize) {
+        let v = cands.groups[i]
+            .iter()
+            .map(|p| facet.normal.dot(p) - facet.offset)
+            .fold(f64::NEG_INFINITY, f64::max);
+        (v, i)
+    };
+    let keep = |&(v, i): &(f64, usize)| v > SEE_TOL && exclude.binary_search(&i).is_err();
+    let mut ranked: Vec<(f64, usize)> = if cands.len() >= super::oracle::PARALLEL_SCAN_MIN {
+        use rayon::prelude::*;
+        (0..cands.len())
+            .into_par_iter()
+            .map(reach)
+            .filter(keep)
+            .collect()
+    } else {
+        (0..cands.len()).map(reach).filter(keep).collect()
+    };
+    let order = |x: &(f64, usize), y: &(f64, usize)| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1));
+    if ranked.len() > m && m > 0 {
+        ranked.select_nth_unstable_by(m - 1, order);
+        ranked.truncate(m);
+    }
+    ranked.sort_by(order);
+    ranked.into_iter().map(|(_, i)| i).take(m).collect()
 }
 
 /// The points of a candidate list as owned vectors (helper for callers outside the crate).

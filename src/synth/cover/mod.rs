@@ -24,11 +24,14 @@
 //!   the vertices of the oracle's certificate polytope, then candidates are dropped one at a
 //!   time while the target still holds, in the order "the one whose removal keeps the
 //!   highest quality first" (ties: lower index), pass after pass until none can go. Then
-//!   ([`find_cover::refine`], ℝ³ and ℝ⁶) a greedy is run on a pool of `R` and
-//!   [`find_cover::REFINE_SAMPLES`] more samples drawn with the round's final weights (a few
-//!   hundred candidates, not `n`), evaluating per step only the
-//!   [`find_cover::REFINE_SHORTLIST`] candidates reaching farthest beyond the nearest
-//!   facet, and pruned the same way; the smaller of the two is returned.
+//!   ([`find_cover::refine`], ℝ³ and ℝ⁶), for each of [`find_cover::REFINE_STARTS`]
+//!   pools of `R` and [`find_cover::REFINE_SAMPLES`] more samples drawn with the round's
+//!   final weights (a few thousand candidates, not `n`), a greedy is run on the pool,
+//!   evaluating per step only the [`find_cover::REFINE_SHORTLIST`] candidates reaching
+//!   farthest beyond the nearest facet, and pruned the same way; the smallest of these
+//!   sets then goes through a 2-for-1 exchange search ([`find_cover::exchange`]: replace
+//!   two members by one candidate of `U` while the target holds), see
+//!   [`find_cover::polish`].
 //! - Baselines ([`baselines`]): greedy from a closure seed, and the exhaustive minimum.
 //! - Faces (§4.4, [`faces`]): candidates are whole triangles of a part's boundary.
 //!
@@ -47,7 +50,7 @@ use serde::Serialize;
 pub use baselines::{
     exhaustive_max_scale, exhaustive_min_cover, greedy_cover, greedy_cover_shortlist, GreedyResult,
 };
-pub use find_cover::{find_cover, prune, FindCoverOutcome, Mode};
+pub use find_cover::{exchange, find_cover, polish, prune, FindCoverOutcome, Mode};
 pub use oracle::{BadFacetOracle, EngineOracle, ExpandingOracle, Gauge, LpRayOracle, OracleAnswer};
 
 /// The constant `k` of the success test `w(U_F) ≤ w(U)/(kc)`: the thesis's k = 2

@@ -190,8 +190,9 @@ impl Ord for HeapItem {
 }
 
 /// The unit normal and offset of the hyperplane through `pts` (`d` points in ℝ^d), by
-/// Gaussian elimination with full pivoting on the differences; `None` when they are
-/// affinely dependent.
+/// Gaussian elimination with full pivoting on the differences (forward elimination, then
+/// back-substitution for the null vector); `None` when they are affinely dependent (a
+/// pivot at most [`RANK_TOL`] times the largest difference coordinate).
 pub fn hyperplane_through(pts: &[&DVector<f64>]) -> Option<(DVector<f64>, f64)> {
     let d = pts[0].len();
     let rows = d - 1;
@@ -199,25 +200,28 @@ pub fn hyperplane_through(pts: &[&DVector<f64>]) -> Option<(DVector<f64>, f64)> 
     let mut m = vec![0.0; rows * d];
     let mut scale: f64 = 0.0;
     for i in 0..rows {
+        let (pi, row) = (pts[i + 1], &mut m[i * d..(i + 1) * d]);
         for j in 0..d {
-            let v = pts[i + 1][j] - p0[j];
-            m[i * d + j] = v;
+            let v = pi[j] - p0[j];
+            row[j] = v;
             scale = scale.max(v.abs());
         }
     }
+    let tiny = RANK_TOL * scale.max(f64::MIN_POSITIVE);
     let mut col: Vec<usize> = (0..d).collect();
     for r in 0..rows {
         // Full pivot over the remaining block.
         let (mut bi, mut bj, mut bv) = (r, r, 0.0);
         for i in r..rows {
-            for j in r..d {
-                let v = m[i * d + col[j]].abs();
+            let row = &m[i * d..(i + 1) * d];
+            for (j, &c) in col.iter().enumerate().skip(r) {
+                let v = row[c].abs();
                 if v > bv {
                     (bi, bj, bv) = (i, j, v);
                 }
             }
         }
-        if bv <= RANK_TOL * scale.max(f64::MIN_POSITIVE) {
+        if bv <= tiny {
             return None;
         }
         if bi != r {
@@ -226,26 +230,29 @@ pub fn hyperplane_through(pts: &[&DVector<f64>]) -> Option<(DVector<f64>, f64)> 
             }
         }
         col.swap(r, bj);
-        let piv = m[r * d + col[r]];
-        for j in 0..d {
-            m[r * d + j] /= piv;
-        }
-        for i in 0..rows {
-            if i != r {
-                let f = m[i * d + col[r]];
-                if f != 0.0 {
-                    for j in 0..d {
-                        m[i * d + j] -= f * m[r * d + j];
-                    }
+        let pc = col[r];
+        let piv = m[r * d + pc];
+        let (top, below) = m.split_at_mut((r + 1) * d);
+        let prow = &top[r * d..];
+        for row in below.chunks_exact_mut(d) {
+            let f = row[pc] / piv;
+            if f != 0.0 {
+                for &c in &col[r..] {
+                    row[c] -= f * prow[c];
                 }
             }
         }
     }
-    let free = col[d - 1];
+    // Back-substitution with the last pivot column's variable free (= 1).
     let mut n = DVector::zeros(d);
-    n[free] = 1.0;
-    for r in 0..rows {
-        n[col[r]] = -m[r * d + free];
+    n[col[d - 1]] = 1.0;
+    for r in (0..rows).rev() {
+        let row = &m[r * d..(r + 1) * d];
+        let mut acc = 0.0;
+        for &c in &col[r + 1..] {
+            acc += row[c] * n[c];
+        }
+        n[col[r]] = -acc / row[col[r]];
     }
     let len = n.norm();
     if !(len.is_finite() && len > 0.0) {
@@ -969,6 +976,53 @@ mod tests {
             .collect();
         let refs: Vec<&DVector<f64>> = flat.iter().collect();
         assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs) <= 1e-12);
+    }
+
+    /// The slow twin of [`hyperplane_through`]: the null vector of the differences from
+    /// nalgebra's SVD (the right singular vector of the smallest singular value).
+    fn hyperplane_by_svd(pts: &[&DVector<f64>]) -> (DVector<f64>, f64) {
+        let d = pts[0].len();
+        let mut m = nalgebra::DMatrix::zeros(d, d);
+        for i in 1..d {
+            for j in 0..d {
+                m[(i - 1, j)] = pts[i][j] - pts[0][j];
+            }
+        }
+        // The last row stays zero: the matrix has a null vector.
+        let svd = m.svd(false, true);
+        let vt = svd.v_t.expect("v_t requested");
+        let k = (0..d)
+            .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+            .expect("d > 0");
+        let n: DVector<f64> = vt.row(k).transpose().normalize();
+        let b = n.dot(pts[0]);
+        (n, b)
+    }
+
+    #[test]
+    fn hyperplane_through_agrees_with_the_svd_twin() {
+        for (d, seed) in [(3, 1), (6, 2), (12, 3), (24, 4)] {
+            for t in 0..40 {
+                let ps = random_points(d, d, 100 * seed + t);
+                let refs: Vec<&DVector<f64>> = ps.iter().collect();
+                let (n, b) = hyperplane_through(&refs).expect("general position");
+                assert!((n.norm() - 1.0).abs() < 1e-12);
+                for p in &ps {
+                    assert!((n.dot(p) - b).abs() < 1e-10, "d = {d}: residual");
+                }
+                let (m, c) = hyperplane_by_svd(&refs);
+                let sign = if n.dot(&m) < 0.0 { -1.0 } else { 1.0 };
+                assert!((&n - &m * sign).amax() < 1e-8, "d = {d}: normals differ");
+                assert!((b - c * sign).abs() < 1e-8);
+            }
+        }
+        // Affinely dependent points: none.
+        let ps = random_points(2, 6, 9);
+        let pts: Vec<DVector<f64>> = (0..6)
+            .map(|i| &ps[0] + (&ps[1] - &ps[0]) * (i as f64))
+            .collect();
+        let refs: Vec<&DVector<f64>> = pts.iter().collect();
+        assert!(hyperplane_through(&refs).is_none());
     }
 
     #[test]
