@@ -382,15 +382,26 @@ pub fn measure(
         MeasureKind::Ball | MeasureKind::BallK | MeasureKind::Nasty
     ) && (!res.bounds.exact || (!res.closure && dim > cross::ENGINE_CLOSURE_DIM))
     {
-        // The engine stopped at its gap or caps (ℝ^{6k}): tighten with the LP bounds,
-        // which also prove closure when the engine gave up before enclosing the origin.
-        if let Some(axis) = cross::lp_bounds(&support, &target)? {
-            if !res.closure && axis.lower > 0.0 {
-                res.closure = true;
-                res.separating = None;
-                res.bounds = axis;
-            } else if res.closure {
-                res.bounds = cross::tighten(res.bounds, Some(axis));
+        // The engine stopped at its gap or caps (ℝ^{6k}): tighten with the LP bounds. When
+        // the engine gave up before enclosing the origin, a positive axis-ray lower bound
+        // for the ball proves closure (a ball about the origin lies in P). A failed LP
+        // leaves the engine's certified result as it is.
+        if let Ok(Some(lp)) = cross::lp_bounds(&support, &target) {
+            if res.closure {
+                res.bounds = cross::tighten(res.bounds, Some(lp));
+            } else if lp.lower > 0.0 {
+                let proven = match kind {
+                    MeasureKind::Nasty => matches!(
+                        cross::axis_ray_bounds(&support, &Target::Ball),
+                        Ok(Some(b)) if b.lower > 0.0
+                    ),
+                    _ => true,
+                };
+                if proven {
+                    res.closure = true;
+                    res.separating = None;
+                    res.bounds = lp;
+                }
             }
         }
     }
