@@ -326,7 +326,8 @@ pub struct CoverResult {
     pub indices: Vec<usize>,
     /// The cover as FIND COVER returned it (the sample `R`), ascending.
     pub indices_before_pruning: Vec<usize>,
-    /// Quality of `indices`, recomputed from scratch.
+    /// Quality of `indices`, recomputed from scratch by the oracle of the run (the
+    /// command line re-checks it again with the measures module).
     pub quality: f64,
     /// Quality of `indices_before_pruning`, recomputed from scratch.
     pub quality_before_pruning: f64,
