@@ -14,7 +14,7 @@ use clampwise::fixture::{BoreIndex, Candidate, Kit, Lattice};
 use clampwise::part::TriMesh;
 use clampwise::Error;
 
-use crate::common::have_external;
+use crate::common::usd_validate;
 
 fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
     let v = |i: usize| {
@@ -495,53 +495,16 @@ fn usd_stage_passes_usd_core_validators_and_is_reproducible() {
     write_usda_file(&scene, &path).unwrap();
     assert_eq!(std::fs::read_to_string(&path).unwrap(), a);
 
-    let have = std::process::Command::new("python3")
-        .args(["-c", "from pxr import Usd, UsdValidation"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have_external("usd-core (pip install usd-core)", have) {
-        return;
-    }
-    let script = r#"
-import sys
-from pxr import Usd, UsdGeom, UsdValidation
-stage = Usd.Stage.Open(sys.argv[1])
-assert stage, "stage did not open"
-assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
+    let extra = r#"
 assert UsdGeom.GetStageMetersPerUnit(stage) == 1.0
 assert stage.GetDefaultPrim().GetPath() == "/World"
-reg = UsdValidation.ValidationRegistry()
-ctx = UsdValidation.ValidationContext(reg.GetOrLoadAllValidators())
-errors = ctx.Validate(stage)
-for e in errors:
-    print("VALIDATION:", e.GetMessage())
-meshes = 0
-for prim in stage.Traverse():
-    if prim.IsA(UsdGeom.Mesh):
-        m = UsdGeom.Mesh(prim)
-        ok, why = UsdGeom.Mesh.ValidateTopology(m.GetFaceVertexIndicesAttr().Get(),
-            m.GetFaceVertexCountsAttr().Get(), len(m.GetPointsAttr().Get()))
-        if not ok:
-            print("TOPOLOGY:", prim.GetPath(), why)
-        meshes += 1
 cyl = [p for p in stage.Traverse() if p.IsA(UsdGeom.Cylinder)]
-print("meshes", meshes, "cylinders", len(cyl), "errors", len(errors))
+print("cylinders", len(cyl))
 "#;
-    let out = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .arg(&path)
-        .output()
-        .unwrap();
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{text}");
-    assert!(
-        !text.contains("VALIDATION:") && !text.contains("TOPOLOGY:"),
-        "{text}"
-    );
+    let Some(text) = usd_validate(&path, extra) else {
+        return;
+    };
     assert!(text.contains("meshes 2"), "part and bores: {text}");
-    assert!(text.contains("errors 0"), "{text}");
 }
 
 #[test]

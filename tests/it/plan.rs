@@ -15,7 +15,7 @@ use clampwise::wrench::closure::{closure, ClosureOptions};
 use clampwise::wrench::{FrictionOptions, Space, WrenchSystem};
 use nalgebra::{Isometry3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
 
-use super::common::{clampwise, have_external, root, stderr, stdout};
+use super::common::{clampwise, root, stderr, stdout, usd_validate};
 use super::shapes::box_stl;
 
 fn example(name: &str) -> PathBuf {
@@ -448,50 +448,8 @@ fn planned_usd_stage_passes_usd_core_validators() {
     assert_eq!(code, 0);
     let path = dir.path().join("layout.usda");
     assert!(path.is_file());
-    let have = std::process::Command::new("python3")
-        .args(["-c", "from pxr import Usd, UsdGeom, UsdValidation"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !have_external("usd-core (pip install usd-core)", have) {
-        return;
-    }
-    let script = r#"
-import sys
-from pxr import Usd, UsdGeom, UsdValidation
-stage = Usd.Stage.Open(sys.argv[1])
-assert stage, "stage did not open"
-assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
-assert UsdGeom.GetStageMetersPerUnit(stage) > 0
-reg = UsdValidation.ValidationRegistry()
-ctx = UsdValidation.ValidationContext(reg.GetOrLoadAllValidators())
-errors = ctx.Validate(stage)
-for e in errors:
-    print("VALIDATION:", e.GetMessage())
-meshes = 0
-for prim in stage.Traverse():
-    if prim.IsA(UsdGeom.Mesh):
-        m = UsdGeom.Mesh(prim)
-        ok, why = UsdGeom.Mesh.ValidateTopology(m.GetFaceVertexIndicesAttr().Get(),
-            m.GetFaceVertexCountsAttr().Get(), len(m.GetPointsAttr().Get()))
-        if not ok:
-            print("TOPOLOGY:", prim.GetPath(), why)
-        meshes += 1
-print("meshes", meshes, "errors", len(errors))
-"#;
-    let out = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .arg(&path)
-        .output()
-        .expect("python3");
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{text}");
-    assert!(
-        !text.contains("VALIDATION:") && !text.contains("TOPOLOGY:"),
-        "{text}"
-    );
-    assert!(text.contains("errors 0"), "{text}");
+    // Asserts inside; `None` only when usd-core is missing and not required (skipped).
+    usd_validate(&path, "assert UsdGeom.GetStageMetersPerUnit(stage) > 0");
 }
 
 #[test]

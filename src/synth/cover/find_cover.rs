@@ -489,22 +489,27 @@ pub fn prune(
         return set;
     };
     set = cert;
+    // One pass: try dropping each member of `order` still in the set; true when one went.
+    let drop_pass = |set: &mut Vec<usize>, order: &[usize]| -> bool {
+        let mut dropped = false;
+        for &i in order {
+            if !set.contains(&i) {
+                continue;
+            }
+            let rest: Vec<usize> = set.iter().copied().filter(|&j| j != i).collect();
+            if let Some(cert) = covers(&rest) {
+                *set = cert;
+                dropped = true;
+            }
+        }
+        dropped
+    };
     if cands.dim > EXACT_RECHECK_MAX_DIM {
         // Exact qualities cost seconds each in ℝ^{6k}: no ranking, only the early-stopping
         // threshold checks, candidates tried in ascending order, pass after pass.
         loop {
-            let mut dropped = false;
-            for i in set.clone() {
-                if !set.contains(&i) {
-                    continue;
-                }
-                let rest: Vec<usize> = set.iter().copied().filter(|&j| j != i).collect();
-                if let Some(cert) = covers(&rest) {
-                    set = cert;
-                    dropped = true;
-                }
-            }
-            if !dropped {
+            let order = set.clone();
+            if !drop_pass(&mut set, &order) {
                 return set;
             }
         }
@@ -525,18 +530,8 @@ pub fn prune(
             break;
         }
         ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        let mut dropped = false;
-        for (_, i) in ranked {
-            if !set.contains(&i) {
-                continue;
-            }
-            let rest: Vec<usize> = set.iter().copied().filter(|&j| j != i).collect();
-            if let Some(cert) = covers(&rest) {
-                set = cert;
-                dropped = true;
-            }
-        }
-        if !dropped {
+        let order: Vec<usize> = ranked.into_iter().map(|(_, i)| i).collect();
+        if !drop_pass(&mut set, &order) {
             break;
         }
     }
