@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use clampwise::doc::job::JobDoc;
 use clampwise::fixture::plan::{plan, PlanOptions};
-use clampwise::report::outputs::write_outputs;
+use clampwise::report::outputs::{write_outputs, OutputSet};
 
 use clampwise::doc::kit::find_kit;
 use clampwise::fixture::candidates::{generate, CandidateOptions};
@@ -98,7 +98,13 @@ fn plan_row(name: &str, file: &Path) {
     let mut p = plan(&job, file, &PlanOptions::default()).expect("plan");
     let out = tempfile::tempdir().expect("temp dir");
     let t_out = Instant::now();
-    write_outputs(&mut p, &job, file, out.path()).expect("outputs");
+    let meshes = clampwise::batch::scene_meshes(&p.assembly_meshes);
+    let set = OutputSet {
+        layout: &p.layout,
+        program: p.program.as_deref(),
+        meshes: &meshes,
+    };
+    write_outputs(&set, out.path()).expect("outputs");
     p.timings
         .push(("outputs".into(), t_out.elapsed().as_secs_f64()));
     let total = t.elapsed().as_secs_f64();

@@ -22,11 +22,24 @@ use sha2::{Digest, Sha256};
 use crate::doc::job::JobDoc;
 use crate::error::Problem;
 use crate::fixture::plan::{plan, PlanOptions};
-use crate::report::outputs::{status_name, write_outputs};
+use crate::part::TriMesh;
+use crate::report::outputs::{status_name, write_outputs, OutputSet};
+use crate::report::usd::SceneMesh;
 use crate::{Error, Result};
 
 pub use inputs::{BatchInput, InputKind, Shard};
 pub use summary::{JobRow, JobStatus};
+
+/// The bodies' meshes as the scene writer takes them.
+pub fn scene_meshes(meshes: &[TriMesh]) -> Vec<SceneMesh> {
+    meshes
+        .iter()
+        .map(|m| SceneMesh {
+            points: m.vertices.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            triangles: m.triangles.clone(),
+        })
+        .collect()
+}
 
 /// The per-job stamp that `--resume` checks, in the job's output folder.
 pub const STAMP_FILE: &str = "batch.json";
@@ -236,8 +249,21 @@ fn plan_job(
     };
     // A stale stamp must not survive a failed rerun.
     let _ = std::fs::remove_file(dir.join(STAMP_FILE));
-    let mut p = plan(&job, &file, &PlanOptions { seed: None })?;
-    let written = write_outputs(&mut p, &job, &file, dir)?;
+    let p = plan(
+        &job,
+        &file,
+        &PlanOptions {
+            seed: None,
+            layout_dir: Some(dir.to_path_buf()),
+        },
+    )?;
+    let meshes = scene_meshes(&p.assembly_meshes);
+    let set = OutputSet {
+        layout: &p.layout,
+        program: p.program.as_deref(),
+        meshes: &meshes,
+    };
+    let written = write_outputs(&set, dir)?;
     let q = p.layout.quality.as_ref().filter(|q| q.value.is_finite());
     let row = JobRow {
         input: input.key.clone(),

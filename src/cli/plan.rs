@@ -3,9 +3,10 @@
 use std::path::PathBuf;
 
 use super::Outcome;
+use clampwise::batch::scene_meshes;
 use clampwise::doc::job::JobDoc;
 use clampwise::fixture::plan::{plan, PlanOptions};
-use clampwise::report::outputs::{status_name, write_outputs};
+use clampwise::report::outputs::{status_name, write_outputs, OutputSet};
 use clampwise::Result;
 
 /// Arguments of `clampwise plan`.
@@ -36,9 +37,22 @@ pub fn run(args: Args) -> Result<Outcome> {
         Some(o) => o.clone(),
         None => dir.join(job.outputs.dir.as_deref().unwrap_or("out")),
     };
-    let mut p = plan(&job, &args.job, &PlanOptions { seed: args.seed })?;
+    let mut p = plan(
+        &job,
+        &args.job,
+        &PlanOptions {
+            seed: args.seed,
+            layout_dir: Some(out.clone()),
+        },
+    )?;
     let t0 = std::time::Instant::now();
-    let written = write_outputs(&mut p, &job, &args.job, &out)?;
+    let meshes = scene_meshes(&p.assembly_meshes);
+    let set = OutputSet {
+        layout: &p.layout,
+        program: p.program.as_deref(),
+        meshes: &meshes,
+    };
+    let written = write_outputs(&set, &out)?;
     p.timings
         .push(("outputs".into(), t0.elapsed().as_secs_f64()));
 

@@ -1,6 +1,6 @@
 //! `clampwise report LAYOUT.json [-o FILE] [--json]`: rebuilds the review report
-//! (`report.html`, beside the layout by default) from a layout document and the files
-//! beside it. The bytes are those `clampwise plan` wrote for the same folder.
+//! (`report.html`, beside the layout by default) from the layout document alone. The bytes
+//! are those `clampwise plan` wrote, wherever the layout was copied.
 
 use std::path::{Path, PathBuf};
 
@@ -36,7 +36,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
     let out = args.out.unwrap_or_else(|| dir.join("report.html"));
-    let text = html::render(&doc, &dir)?;
+    let text = html::render(&doc)?;
     clampwise::doc::common::write_atomic(&out, &text)?;
     if args.json {
         super::print_json(&serde_json::json!({

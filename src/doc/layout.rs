@@ -25,7 +25,9 @@ use super::common::{self, Problems};
 use super::grasp::{ForceModelName, ModelName};
 use super::job::MeasureName;
 use crate::error::{Problem, Result};
-use crate::wrench::{BodyFrame, Contact, ContactModel, Space};
+/// The space of a layout (`planar` or `spatial`), re-exported for the layout's readers.
+pub use crate::wrench::Space;
+use crate::wrench::{BodyFrame, Contact, ContactModel};
 
 /// The format tag of this document type and version.
 pub const LAYOUT_FORMAT: &str = "clampwise.layout/1";
@@ -116,6 +118,9 @@ pub struct LayoutDoc {
     /// discretization, certified lower bounds; the chosen layout's own figure is `quality`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tradeoff_chosen: Option<usize>,
+    /// The figure the projections draw (planar jobs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrench_space: Option<WrenchSpaceInfo>,
     /// Optional 2-D projections of the wrench space for drawings.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub projections: Vec<Projection>,
@@ -125,6 +130,15 @@ pub struct LayoutDoc {
     /// The gripper program, when one was written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gripper: Option<GripperResult>,
+    /// Assembly frame → table frame (the scene poses the bodies' meshes by it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<LayoutPose>,
+    /// The job's mechanics as the figures assume them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mechanics: Option<MechanicsInfo>,
+    /// The force budget behind the headline's newtons.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_budget: Option<ForceBudget>,
     /// Bill of elements: kit entries and counts.
     #[serde(default)]
     pub bill: Vec<BillEntry>,
@@ -163,6 +177,10 @@ pub struct InputFile {
     pub path: String,
     /// Lower-case hex SHA-256 of the file's bytes.
     pub sha256: String,
+    /// The path relative to the layout file's folder (absolute when no relative path
+    /// exists), so the file can be found from the layout alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from_layout: Option<String>,
 }
 
 /// The table of a layout.
@@ -185,6 +203,22 @@ pub struct TableInfo {
     /// World position of bore `[0, 0]` (the table top is at its z), m.
     #[serde(default)]
     pub origin: [f64; 3],
+    /// The plate outline on the table top, `[min x, min y]` and `[max x, max y]`, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plate: Option<[[f64; 2]; 2]>,
+    /// Every bore of the table (label `i,j`, `i,j+` for centre bores; position, m).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bores: Vec<TableBore>,
+}
+
+/// One bore of the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TableBore {
+    /// `i,j` (grid) or `i,j+` (centre of a grid cell).
+    pub label: String,
+    /// Centre on the table top, m.
+    pub position: [f64; 2],
 }
 
 /// A pose: translation, roll–pitch–yaw and (optionally) the 4×4 matrix.
@@ -218,6 +252,74 @@ pub struct LayoutPart {
     /// Mass, kg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<f64>,
+    /// What `clampwise inspect` reports for the part file, as loaded at planning.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inspect: Option<PartInspection>,
+}
+
+/// What was loaded from one part file (the figures of `clampwise inspect`, in the part's
+/// own frame, metres).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PartInspection {
+    /// `urdf`, `mesh` or `profile`.
+    pub kind: String,
+    /// The unit the file's numbers were read in (`m`, `mm`, `in`).
+    pub units: String,
+    /// The bodies (one per URDF link, one for a mesh; none for a profile).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bodies: Vec<BodyInspection>,
+    /// The planar profile, for profile parts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<ProfileInspection>,
+    /// Warnings of the loader.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// One loaded body as `clampwise inspect` reports it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BodyInspection {
+    /// Link or file name.
+    pub name: String,
+    /// Where the geometry came from (`mesh`, `box`, …).
+    pub geometry: String,
+    /// Mesh vertices.
+    pub vertices: usize,
+    /// Mesh triangles.
+    pub faces: usize,
+    /// Volume, m³.
+    pub volume: f64,
+    /// Centre of mass, m.
+    pub center_of_mass: [f64; 3],
+    /// Bounding box `[min, max]`, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bbox: Option<[[f64; 3]; 2]>,
+    /// Largest distance from the centre of mass to a vertex, m.
+    pub characteristic_length: f64,
+    /// True when the mesh is closed.
+    pub watertight: bool,
+    /// Mass given by the file, kg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Warnings about this body.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// A planar profile as `clampwise inspect` reports it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileInspection {
+    /// Vertices (counter-clockwise), m.
+    pub vertices: Vec<[f64; 2]>,
+    /// Area, m².
+    pub area: f64,
+    /// Centroid, m.
+    pub centroid: [f64; 2],
+    /// True when convex.
+    pub convex: bool,
 }
 
 /// Which face the part rests on.
@@ -242,6 +344,14 @@ pub struct LayoutBody {
     pub torque_reference: [f64; 3],
     /// Characteristic length ℓ, m.
     pub characteristic_length: f64,
+    /// Top-view outline: the loops of the body's cross-section at mid-height, table frame,
+    /// m (what the drawing shows).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outline: Vec<Vec<[f64; 2]>>,
+    /// SHA-256 of the body's mesh as the scene holds it (assembly frame; vertices as
+    /// little-endian f64 x, y, z, then triangles as little-endian u32 triples).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_sha256: Option<String>,
 }
 
 /// A contact between two parts.
@@ -295,6 +405,35 @@ pub struct LayoutElement {
     pub cost: f64,
     /// Its contacts with the parts.
     pub contacts: Vec<ElementContact>,
+    /// The bore's label (`i,j`, or `i,j+` for a centre bore).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bore_label: Option<String>,
+    /// The element's solids in its own frame (origin at the bore centre on the table top,
+    /// +x along `orientation_deg`), m: what the drawing and the scene show.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub solids: Vec<ElementSolid>,
+}
+
+/// One solid of a placed element, in the element frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(tag = "shape", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ElementSolid {
+    /// An upright cylinder (axis z).
+    Cylinder {
+        /// Radius, m.
+        radius: f64,
+        /// Height, m.
+        height: f64,
+        /// Centre, m.
+        center: [f64; 3],
+    },
+    /// An axis-aligned box.
+    Box {
+        /// Size along x, y, z, m.
+        size: [f64; 3],
+        /// Centre, m.
+        center: [f64; 3],
+    },
 }
 
 /// One contact of the flat list, everything needed to rebuild its wrenches.
@@ -444,7 +583,7 @@ pub struct TradeoffPoint {
 }
 
 /// A 2-D projection of the wrench space (for drawings).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Projection {
     /// The body.
@@ -453,6 +592,67 @@ pub struct Projection {
     pub axes: [String; 2],
     /// The projected wrenches.
     pub points: Vec<[f64; 2]>,
+    /// Outline of the feasible wrench set's projection (counter-clockwise).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outline: Vec<[f64; 2]>,
+    /// The nearest facet's vertices, projected.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub facet: Vec<[f64; 2]>,
+    /// Foot of the perpendicular from the origin to the nearest facet, projected.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot: Option<[f64; 2]>,
+    /// Radius of the largest ball (ball measure), drawn as a circle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+}
+
+/// The wrench-space figure of a planar layout: the measure whose nearest facet the
+/// projections mark.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchSpaceInfo {
+    /// The measure of the nearest facet (the layout's own, or `ball` when it needs the
+    /// part boundary or the loads).
+    pub measure: String,
+    /// True when the layout's measure was replaced by the ball for the drawing.
+    pub fallback: bool,
+    /// Its value.
+    pub value: f64,
+    /// True when the origin is inside the feasible wrench set.
+    pub closure: bool,
+    /// Number of wrenches.
+    pub wrenches: usize,
+    /// Number of contacts.
+    pub contacts: usize,
+    /// Sources of the contacts whose wrenches span the nearest facet.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub facet_sources: Vec<String>,
+    /// Distance of the nearest facet from the origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub facet_offset: Option<f64>,
+}
+
+/// The job's mechanics as the figures assume them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MechanicsInfo {
+    /// True when gravity loads the parts.
+    pub gravity: bool,
+    /// Density used for parts without a mass, kg/m³.
+    pub density: f64,
+}
+
+/// The force budget behind the headline's newtons: the largest budget that keeps every
+/// rated element within its rating.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ForceBudget {
+    /// The budget, N.
+    pub newtons: f64,
+    /// The element whose rating sets it.
+    pub element: String,
+    /// How it was found, in words.
+    pub rule: String,
 }
 
 /// A direction along which a body can still move.
@@ -538,6 +738,42 @@ pub struct BillEntry {
 }
 
 impl LayoutDoc {
+    /// The contact-force budget `F` (N) that keeps every rated element within its rating
+    /// under the layout's force model, with the element that sets it: `sum` and `groups` —
+    /// the smallest rated force; `max` — the smallest rated force divided by that
+    /// element's number of contacts. `None` when no element has a rating or the layout has
+    /// no quality.
+    pub fn compute_force_budget(&self) -> Option<ForceBudget> {
+        let q = self.quality.as_ref()?;
+        let mut best: Option<(f64, String)> = None;
+        for e in &self.elements {
+            let Some(r) = e.rated_force else { continue };
+            let n = self
+                .contacts
+                .iter()
+                .filter(|c| c.source == e.id)
+                .count()
+                .max(1);
+            let f = match q.force_model {
+                ForceModelName::Sum | ForceModelName::Groups => r,
+                ForceModelName::Max => r / n as f64,
+            };
+            if f.is_finite() && f > 0.0 && best.as_ref().is_none_or(|b| f < b.0) {
+                best = Some((f, e.id.clone()));
+            }
+        }
+        best.map(|(newtons, element)| ForceBudget {
+            rule: match q.force_model {
+                ForceModelName::Max => format!(
+                    "{element}'s rating divided by its number of contacts (max force model: each contact at most the budget)"
+                ),
+                _ => format!("{element}'s rating, the smallest of the rated elements"),
+            },
+            newtons,
+            element,
+        })
+    }
+
     /// Parses JSON text (schema only, no meaning checks).
     pub fn parse_only(text: &str, file: &Path) -> Result<Self> {
         let v: serde_json::Value =
@@ -868,6 +1104,7 @@ mod tests {
             inputs: vec![InputFile {
                 path: "job.toml".into(),
                 sha256: "0".repeat(64),
+                from_layout: None,
             }],
             kit: "metric-16".into(),
             table: TableInfo {
@@ -878,6 +1115,8 @@ mod tests {
                 pattern: "grid".into(),
                 thickness: Some(0.02),
                 origin: [0.0; 3],
+                plate: None,
+                bores: vec![],
             },
             parts: vec![LayoutPart {
                 id: "square".into(),
@@ -890,12 +1129,15 @@ mod tests {
                 },
                 resting_face: None,
                 mass: Some(0.5),
+                inspect: None,
             }],
             bodies: vec![LayoutBody {
                 id: "square".into(),
                 part: "square".into(),
                 torque_reference: [0.1, 0.1, 0.0],
                 characteristic_length: 0.0707,
+                outline: vec![],
+                mesh_sha256: None,
             }],
             part_contacts: vec![],
             elements: vec![LayoutElement {
@@ -912,6 +1154,8 @@ mod tests {
                     point: [0.05, 0.1, 0.0],
                     normal: [1.0, 0.0, 0.0],
                 }],
+                bore_label: None,
+                solids: vec![],
             }],
             contacts: vec![contact("E1", [0.05, 0.1, 0.0], [1.0, 0.0, 0.0])],
             quality: Some(Quality {
@@ -936,9 +1180,13 @@ mod tests {
                 quality: 0.25,
             }],
             tradeoff_chosen: Some(1),
+            wrench_space: None,
             projections: vec![],
             twists: vec![],
             gripper: None,
+            placement: None,
+            mechanics: None,
+            force_budget: None,
             bill: vec![BillEntry {
                 kit_entry: "pin-d16".into(),
                 count: 1,

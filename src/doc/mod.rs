@@ -1,5 +1,6 @@
 //! Documents: job, grasp, wrench set, polygon and layout; their schemas and validation.
 
+pub mod assembly;
 pub mod common;
 pub mod grasp;
 pub mod job;

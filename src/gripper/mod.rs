@@ -4,6 +4,7 @@ pub mod diameter;
 pub mod hull;
 pub mod interp;
 pub mod parallel_jaw;
+pub mod placement;
 pub mod program;
 pub mod svg;
 pub mod three_finger;

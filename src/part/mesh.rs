@@ -22,6 +22,18 @@ pub struct MassProperties {
 }
 
 impl TriMesh {
+    /// One mesh holding all of `meshes` (vertices appended, triangles re-indexed).
+    pub fn merged(meshes: &[TriMesh]) -> TriMesh {
+        let mut out = TriMesh::default();
+        for m in meshes {
+            let o = out.vertices.len() as u32;
+            out.vertices.extend(m.vertices.iter().copied());
+            out.triangles
+                .extend(m.triangles.iter().map(|t| [t[0] + o, t[1] + o, t[2] + o]));
+        }
+        out
+    }
+
     /// The mesh moved by `pose`.
     pub fn transformed(&self, pose: &Isometry3<f64>) -> TriMesh {
         TriMesh {

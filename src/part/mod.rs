@@ -3,6 +3,7 @@
 pub mod body;
 pub mod check;
 pub mod dxf;
+pub mod extrude;
 pub mod load;
 pub mod mesh;
 pub mod meshio;

@@ -1,12 +1,12 @@
 //! The review report: one self-contained HTML file (inline SVG and CSS, no scripts, no
-//! network fetches), rendered from a layout document and the files beside it, printable
-//! and readable without the tool.
+//! network fetches), rendered from the layout document alone (no file beside it is read,
+//! nothing is recomputed), printable and readable without the tool.
 //!
 //! Sections, each with a stable id ([`SECTION_IDS`]): `summary` (status, the headline
 //! quality with its bounds and what it means in newtons and newton-metres, elements,
-//! warnings), `parts` (what `clampwise inspect` reports for each part file, reloaded from
-//! beside the layout and checked against its SHA-256), `part-contacts`, `layout` (the
-//! top-view drawing, `layout.svg` inlined), `bill` (bill of elements with bore
+//! warnings), `parts` (what `clampwise inspect` reported for each part file at planning,
+//! with its SHA-256), `part-contacts`, `layout` (the top-view drawing of `layout.svg`, drawn
+//! from the layout), `bill` (bill of elements with bore
 //! coordinates), `contacts`, `forces` (force targets per load case with ratings and
 //! utilization), `tradeoff` (quality against number of elements), `wrench-space` (planar
 //! jobs: projections of the feasible wrench set like Fig. 2.2 of the thesis, nearest facet
@@ -35,19 +35,14 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-use nalgebra::{Isometry3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion};
-use sha2::{Digest, Sha256};
+use std::path::Path;
 
 use super::plot::{self, coord, esc, exact, num, Chart};
 use super::svg;
 use crate::doc::grasp::{ForceModelName, ModelName};
-use crate::doc::job::{JobDoc, MeasureName};
+use crate::doc::job::MeasureName;
+use crate::doc::layout::Space;
 use crate::doc::layout::{GripperResult, LayoutDoc, LayoutStatus, Quality, LAYOUT_FORMAT};
-use crate::measure::{self, ForceModel, MeasureKind, MeasureOptions, SupportSet, Tolerance};
-use crate::part::{self, LoadOptions, Units};
-use crate::wrench::{FrictionOptions, Space, WrenchSystem};
 use crate::Result;
 
 /// The ids of the report's sections, in document order.
@@ -65,16 +60,12 @@ pub const SECTION_IDS: [&str; 11] = [
     "assumptions",
 ];
 
-/// Directions sampled around each wrench-space projection to trace its outline.
-pub const PROJECTION_DIRECTIONS: usize = 720;
-
 /// Most JSON round trips [`normalized`] makes before giving up on a fixed point.
 const MAX_NORMALIZE_ROUNDS: usize = 8;
 
-/// Renders `report.html` for `layout`, whose other outputs are in `dir`.
-pub fn render(layout: &LayoutDoc, dir: &Path) -> Result<String> {
+/// Renders `report.html` from the layout document alone.
+pub fn render(layout: &LayoutDoc) -> Result<String> {
     let l = normalized(layout)?;
-    let ctx = Context::new(&l, dir);
     let mut h = String::with_capacity(64 * 1024);
     let title = format!("{} — fixture review", l.job);
     let _ = write!(
@@ -99,17 +90,17 @@ pub fn render(layout: &LayoutDoc, dir: &Path) -> Result<String> {
         let _ = write!(h, "<li><a href=\"#{id}\">{}</a></li>", esc(name));
     }
     h.push_str("</ol></nav>\n<main>\n");
-    summary(&mut h, &l, &ctx);
-    parts(&mut h, &l, &ctx);
+    summary(&mut h, &l);
+    parts(&mut h, &l);
     part_contacts(&mut h, &l);
-    drawing(&mut h, &l, &ctx);
+    drawing(&mut h, &l);
     bill(&mut h, &l);
     contacts(&mut h, &l);
     forces(&mut h, &l);
     tradeoff(&mut h, &l);
     wrench_space(&mut h, &l);
     gripper(&mut h, &l);
-    assumptions(&mut h, &l, &ctx);
+    assumptions(&mut h, &l);
     h.push_str("</main>\n<footer><p>Self-contained report: no scripts, no external resources. Lengths are shown in millimetres; <code>layout.json</code> holds metres.</p></footer>\n</body>\n</html>\n");
     Ok(h)
 }
@@ -178,307 +169,6 @@ pub fn normalized(layout: &LayoutDoc) -> Result<LayoutDoc> {
         cur = next;
     }
     Ok(cur)
-}
-
-// ---------------------------------------------------------------------------------------
-// Files beside the layout.
-
-/// Where a file named by the layout was found, and whether its hash matches.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FileCheck {
-    /// The path as the layout names it.
-    pub path: String,
-    /// The SHA-256 the layout records (if it lists the file among its inputs).
-    pub recorded: Option<String>,
-    /// Where it was found (`None`: not found).
-    pub found: Option<PathBuf>,
-    /// Which folder it was found in, in words.
-    pub base: &'static str,
-    /// SHA-256 of the file found.
-    pub actual: Option<String>,
-}
-
-impl FileCheck {
-    /// `true` when found and the hash matches (or no hash is recorded).
-    pub fn ok(&self) -> bool {
-        self.found.is_some()
-            && match (&self.recorded, &self.actual) {
-                (Some(r), Some(a)) => r.eq_ignore_ascii_case(a),
-                (Some(_), None) => false,
-                (None, _) => true,
-            }
-    }
-
-    /// The check in words.
-    pub fn status(&self) -> String {
-        match (&self.found, &self.recorded, &self.actual) {
-            (None, _, _) => "not found beside the layout (nor in the folder above it)".into(),
-            (Some(_), Some(r), Some(a)) if r.eq_ignore_ascii_case(a) => {
-                format!("found in {}; SHA-256 matches", self.base)
-            }
-            (Some(_), Some(_), Some(a)) => format!(
-                "HASH MISMATCH: found in {}, but its SHA-256 is {a}: the file changed after planning",
-                self.base
-            ),
-            (Some(_), Some(_), None) => format!("found in {}, but it could not be read", self.base),
-            (Some(_), None, _) => format!("found in {}; no hash recorded", self.base),
-        }
-    }
-}
-
-fn sha256_of(path: &Path) -> Option<String> {
-    let bytes = std::fs::read(path).ok()?;
-    let d = Sha256::digest(&bytes);
-    let mut s = String::with_capacity(64);
-    for b in d {
-        let _ = write!(s, "{b:02x}");
-    }
-    Some(s)
-}
-
-/// Looks for `rel` in the layout's folder, then in the folder above it (the job's folder
-/// when the outputs went to the default `out/` beside the job), and hashes what it finds.
-pub fn check_file(dir: &Path, rel: &str, recorded: Option<&str>) -> FileCheck {
-    let mut found = None;
-    let mut base = "";
-    let rel_path = Path::new(rel);
-    if !rel_path.is_absolute() {
-        let parent = dir.parent().map(Path::to_path_buf);
-        let bases = [
-            (Some(dir.to_path_buf()), "the layout's folder"),
-            (parent, "the folder above the layout"),
-        ];
-        for (b, name) in bases {
-            if let Some(b) = b {
-                let p = b.join(rel_path);
-                if p.is_file() {
-                    found = Some(p);
-                    base = name;
-                    break;
-                }
-            }
-        }
-    }
-    let actual = found.as_deref().and_then(sha256_of);
-    FileCheck {
-        path: rel.to_string(),
-        recorded: recorded.map(str::to_string),
-        found,
-        base,
-        actual,
-    }
-}
-
-/// One body as `clampwise inspect` reports it.
-struct BodyInfo {
-    name: String,
-    geometry: String,
-    vertices: usize,
-    faces: usize,
-    volume: f64,
-    center_of_mass: [f64; 3],
-    bbox: Option<([f64; 3], [f64; 3])>,
-    characteristic_length: f64,
-    watertight: bool,
-    mass: Option<f64>,
-    warnings: Vec<String>,
-    /// Mesh in the part frame (for outlines).
-    mesh: part::TriMesh,
-}
-
-/// A planar profile as `clampwise inspect` reports it.
-struct ProfileInfo {
-    vertices: Vec<[f64; 2]>,
-    area: f64,
-    centroid: [f64; 2],
-    convex: bool,
-}
-
-/// What was reloaded for one part of the layout.
-struct PartInfo {
-    file: FileCheck,
-    kind: &'static str,
-    units: String,
-    bodies: Vec<BodyInfo>,
-    profile: Option<ProfileInfo>,
-    warnings: Vec<String>,
-    error: Option<String>,
-}
-
-/// Everything the sections need beyond the layout.
-struct Context {
-    inputs: Vec<FileCheck>,
-    job: Option<JobDoc>,
-    parts: Vec<PartInfo>,
-    svg: Option<String>,
-    svg_note: String,
-    notes: Vec<String>,
-}
-
-fn units_name(u: &impl serde::Serialize) -> Option<Units> {
-    serde_json::to_value(u)
-        .ok()?
-        .as_str()
-        .and_then(|s| s.parse().ok())
-}
-
-impl Context {
-    fn new(l: &LayoutDoc, dir: &Path) -> Self {
-        let inputs: Vec<FileCheck> = l
-            .inputs
-            .iter()
-            .map(|f| check_file(dir, &f.path, Some(&f.sha256)))
-            .collect();
-        // The job document among the inputs gives the part files' load options.
-        let job = inputs
-            .iter()
-            .filter(|c| c.path.ends_with(".toml"))
-            .filter_map(|c| c.found.as_deref())
-            .find_map(|p| JobDoc::read(p).ok().map(|j| (j, p.to_path_buf())));
-        let mut notes = Vec::new();
-        for c in &inputs {
-            if c.found.is_some() && !c.ok() {
-                notes.push(format!("input {}: {}", c.path, c.status()));
-            }
-        }
-        let parts = l
-            .parts
-            .iter()
-            .map(|p| {
-                let recorded = l
-                    .inputs
-                    .iter()
-                    .find(|f| f.path == p.source)
-                    .map(|f| f.sha256.as_str());
-                let file = check_file(dir, &p.source, recorded);
-                let info = load_part(l, &p.id, file, job.as_ref());
-                if let Some(e) = &info.error {
-                    notes.push(format!("part {}: {e}", p.id));
-                }
-                info
-            })
-            .collect();
-        let (svg, svg_note) = match std::fs::read_to_string(dir.join("layout.svg")) {
-            Ok(text) => match inline_svg(&text) {
-                Some(s) => (Some(s), "layout.svg from the layout's folder, inlined".to_string()),
-                None => (
-                    None,
-                    "layout.svg beside the layout is not a plain SVG drawing (it holds scripts, external references or no <svg> element); drawn again from layout.json".to_string(),
-                ),
-            },
-            Err(_) => (
-                None,
-                "layout.svg is not beside the layout; drawn from layout.json: bores, elements as bore-sized discs, contact normals, and the part outlines where the part files were found".to_string(),
-            ),
-        };
-        Context {
-            inputs,
-            job: job.map(|j| j.0),
-            parts,
-            svg,
-            svg_note,
-            notes,
-        }
-    }
-}
-
-fn load_part(
-    l: &LayoutDoc,
-    id: &str,
-    file: FileCheck,
-    job: Option<&(JobDoc, PathBuf)>,
-) -> PartInfo {
-    let mut info = PartInfo {
-        file,
-        kind: "",
-        units: String::new(),
-        bodies: Vec::new(),
-        profile: None,
-        warnings: Vec::new(),
-        error: None,
-    };
-    let Some(path) = info.file.found.clone() else {
-        info.error = Some(format!(
-            "{} was not found beside the layout: the inspect figures are not shown",
-            info.file.path
-        ));
-        return info;
-    };
-    let spec = job.and_then(|(j, _)| j.parts.iter().find(|s| s.id == id));
-    let job_dir = job.and_then(|(_, p)| p.parent().map(Path::to_path_buf));
-    let default_units = l.job_units.as_deref().and_then(|u| u.parse::<Units>().ok());
-    let ext = part::load::extension(&path);
-    let opts = LoadOptions {
-        package_paths: match (spec, &job_dir) {
-            (Some(s), Some(d)) => s
-                .package_path
-                .iter()
-                .map(|(k, v)| (k.clone(), d.join(v)))
-                .collect(),
-            _ => Vec::new(),
-        },
-        units: if ext == "urdf" {
-            None
-        } else {
-            spec.and_then(|s| s.units.as_ref().and_then(units_name))
-                .or(default_units)
-        },
-        ..LoadOptions::default()
-    };
-    if ext == "json" || ext == "dxf" {
-        match part::read_profile(&path, &opts) {
-            Ok(prof) => {
-                let p = &prof.polygon;
-                info.kind = "profile";
-                info.units = prof.units.to_string();
-                info.profile = Some(ProfileInfo {
-                    vertices: p.vertices().iter().map(|v| [v.x, v.y]).collect(),
-                    area: p.area(),
-                    centroid: [p.centroid().x, p.centroid().y],
-                    convex: p.is_convex(),
-                });
-                info.warnings = prof.warnings;
-            }
-            Err(e) => info.error = Some(format!("could not be reloaded: {e}")),
-        }
-    } else {
-        match part::load_with_info(&path, &opts) {
-            Ok(loaded) => {
-                info.kind = if ext == "urdf" { "urdf" } else { "mesh" };
-                info.units = loaded.input_units.to_string();
-                info.warnings = loaded.assembly.warnings.clone();
-                for b in loaded.assembly.bodies {
-                    let bbox = b
-                        .mesh
-                        .bounding_box()
-                        .map(|(lo, hi)| ([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z]));
-                    info.bodies.push(BodyInfo {
-                        name: b.name.clone(),
-                        geometry: serde_json::to_value(b.geometry)
-                            .ok()
-                            .and_then(|v| v.as_str().map(str::to_string))
-                            .unwrap_or_default(),
-                        vertices: b.mesh.vertices.len(),
-                        faces: b.mesh.triangles.len(),
-                        volume: b.volume,
-                        center_of_mass: [
-                            b.center_of_mass.x,
-                            b.center_of_mass.y,
-                            b.center_of_mass.z,
-                        ],
-                        bbox,
-                        characteristic_length: b.characteristic_length,
-                        watertight: b.watertight,
-                        mass: b.mass,
-                        warnings: b.warnings.clone(),
-                        mesh: b.mesh,
-                    });
-                }
-            }
-            Err(e) => info.error = Some(format!("could not be reloaded: {e}")),
-        }
-    }
-    info
 }
 
 /// The SVG element of a drawing file, for inlining: the XML declaration dropped; `None`
@@ -616,25 +306,10 @@ fn yes_no(b: bool) -> &'static str {
 /// the layout's force model, with the element that sets it; `None` when no element has a
 /// rating or the layout has no quality. See the module docs.
 pub fn force_budget(l: &LayoutDoc) -> Option<(f64, String)> {
-    let q = l.quality.as_ref()?;
-    let mut best: Option<(f64, String)> = None;
-    for e in &l.elements {
-        let Some(r) = e.rated_force else { continue };
-        let n = l
-            .contacts
-            .iter()
-            .filter(|c| c.source == e.id)
-            .count()
-            .max(1);
-        let f = match q.force_model {
-            ForceModelName::Sum | ForceModelName::Groups => r,
-            ForceModelName::Max => r / n as f64,
-        };
-        if f.is_finite() && f > 0.0 && best.as_ref().is_none_or(|b| f < b.0) {
-            best = Some((f, e.id.clone()));
-        }
-    }
-    best
+    l.force_budget
+        .clone()
+        .or_else(|| l.compute_force_budget())
+        .map(|b| (b.newtons, b.element))
 }
 
 /// The headline load figures per body: `(force X in N, torque Y in N·m)` for a quality
@@ -767,7 +442,7 @@ fn meaning(l: &LayoutDoc, q: &Quality) -> String {
 // ---------------------------------------------------------------------------------------
 // Sections.
 
-fn summary(h: &mut String, l: &LayoutDoc, ctx: &Context) {
+fn summary(h: &mut String, l: &LayoutDoc) {
     section_open(h, "summary");
     let status = match l.status {
         LayoutStatus::Ok => "ok",
@@ -893,45 +568,46 @@ fn summary(h: &mut String, l: &LayoutDoc, ctx: &Context) {
         h.push_str("</table>");
     }
     h.push_str("<h3>Warnings</h3>");
-    if l.warnings.is_empty() && ctx.notes.is_empty() {
+    if l.warnings.is_empty() {
         h.push_str("<p class=\"note\" id=\"no-warnings\">None.</p>");
     } else {
         h.push_str("<ul class=\"warnings\">");
         for w in &l.warnings {
             let _ = write!(h, "<li>{}</li>", esc(w));
         }
-        for w in &ctx.notes {
-            let _ = write!(h, "<li>report: {}</li>", esc(w));
-        }
         h.push_str("</ul>");
     }
     section_close(h);
 }
 
-fn parts(h: &mut String, l: &LayoutDoc, ctx: &Context) {
+fn parts(h: &mut String, l: &LayoutDoc) {
     section_open(h, "parts");
-    h.push_str("<p class=\"note\">What <code>clampwise inspect</code> reports for each part file, reloaded from beside the layout (or the folder above it) and checked against the SHA-256 recorded at planning; followed by the poses and frames the layout uses.</p>");
-    for (p, info) in l.parts.iter().zip(&ctx.parts) {
-        let cls = if info.file.ok() { "good" } else { "bad" };
+    h.push_str("<p class=\"note\">What <code>clampwise inspect</code> reported for each part file when the layout was planned (recorded in <code>layout.json</code> with the file's SHA-256); followed by the poses and frames the layout uses.</p>");
+    for p in &l.parts {
+        let sha = l
+            .inputs
+            .iter()
+            .find(|f| f.path == p.source)
+            .map(|f| f.sha256.as_str())
+            .unwrap_or("not recorded");
         let _ = write!(
             h,
-            "<h3>{} <span class=\"note\">({})</span></h3><p>File <code>{}</code>: <span class=\"{cls} file-check\">{}</span></p>",
+            "<h3>{} <span class=\"note\">({})</span></h3><p>File <code>{}</code>, SHA-256 <code class=\"file-check\">{}</code></p>",
             esc(&p.id),
             esc(&p.source),
             esc(&p.source),
-            esc(&info.file.status())
+            esc(sha)
         );
-        if let Some(e) = &info.error {
-            let _ = write!(h, "<p class=\"warn\">{}</p>", esc(e));
-        }
-        if !info.kind.is_empty() {
-            let _ = write!(
-                h,
-                "<p>{} file, input units {}, reported in metres (shown in mm).</p>",
-                esc(info.kind),
-                esc(&info.units)
-            );
-        }
+        let Some(info) = &p.inspect else {
+            h.push_str("<p class=\"warn\">The layout records no inspection figures for this part (written by an older clampwise): plan it again to see them.</p>");
+            continue;
+        };
+        let _ = write!(
+            h,
+            "<p>{} file, input units {}, reported in metres (shown in mm).</p>",
+            esc(&info.kind),
+            esc(&info.units)
+        );
         if let Some(pr) = &info.profile {
             let _ = write!(
                 h,
@@ -948,7 +624,7 @@ fn parts(h: &mut String, l: &LayoutDoc, ctx: &Context) {
             for b in &info.bodies {
                 let bbox = b
                     .bbox
-                    .map(|(lo, hi)| format!("{} … {}", mm3(&lo), mm3(&hi)))
+                    .map(|[lo, hi]| format!("{} … {}", mm3(&lo), mm3(&hi)))
                     .unwrap_or_default();
                 let _ = write!(
                     h,
@@ -1041,136 +717,18 @@ fn part_contacts(h: &mut String, l: &LayoutDoc) {
     section_close(h);
 }
 
-fn drawing(h: &mut String, l: &LayoutDoc, ctx: &Context) {
+fn drawing(h: &mut String, l: &LayoutDoc) {
     section_open(h, "layout");
-    let body = match &ctx.svg {
-        Some(s) => s.clone(),
-        None => svg::write_svg(&fallback_svg(l, ctx))
-            .split_once("<svg")
-            .map(|(_, rest)| prefix_ids(&format!("<svg{rest}")))
-            .unwrap_or_default(),
-    };
+    let body = svg::write_svg(&svg::svg_from_layout(l, svg::layout_info(l)))
+        .split_once("<svg")
+        .map(|(_, rest)| prefix_ids(&format!("<svg{rest}")))
+        .unwrap_or_default();
     let _ = write!(
         h,
-        "<figure class=\"drawing\">{}<figcaption>Top view, to scale (1 drawing unit = 1 mm). {}.</figcaption></figure>",
-        body.trim_end(),
-        esc(&ctx.svg_note)
+        "<figure class=\"drawing\">{}<figcaption>Top view, to scale (1 drawing unit = 1 mm): the drawing of <code>layout.svg</code>, drawn from <code>layout.json</code>.</figcaption></figure>",
+        body.trim_end()
     );
     section_close(h);
-}
-
-/// A drawing from the layout alone, when `layout.svg` is missing.
-fn fallback_svg(l: &LayoutDoc, ctx: &Context) -> svg::SvgLayout {
-    let t = &l.table;
-    let o = t.origin;
-    let r = 0.5 * t.bore_diameter;
-    let used: Vec<[i64; 2]> = l.elements.iter().map(|e| e.bore).collect();
-    let mut bores = Vec::new();
-    for i in 0..t.extent[0] as i64 {
-        for j in 0..t.extent[1] as i64 {
-            bores.push(svg::SvgBore {
-                position: [o[0] + i as f64 * t.pitch, o[1] + j as f64 * t.pitch],
-                used: used.contains(&[i, j]),
-                label: format!("{i},{j}"),
-            });
-        }
-    }
-    let margin = 0.5 * t.pitch;
-    let hi = [
-        o[0] + (t.extent[0].max(1) - 1) as f64 * t.pitch + margin,
-        o[1] + (t.extent[1].max(1) - 1) as f64 * t.pitch + margin,
-    ];
-    let mut outlines = Vec::new();
-    for (p, info) in l.parts.iter().zip(&ctx.parts) {
-        let pose = pose_of(&p.pose);
-        if let Some(pr) = &info.profile {
-            let lp = pr
-                .vertices
-                .iter()
-                .map(|v| {
-                    let q = pose * Point3::new(v[0], v[1], 0.0);
-                    [q.x, q.y]
-                })
-                .collect();
-            outlines.push(svg::SvgOutline {
-                name: p.id.clone(),
-                loops: vec![lp],
-            });
-        }
-        for b in &info.bodies {
-            let m = b.mesh.transformed(&pose);
-            if let Some((lo, hi)) = m.bounding_box() {
-                let sec = crate::fixture::section::cross_section(&m, 0.5 * (lo.z + hi.z));
-                outlines.push(svg::SvgOutline {
-                    name: format!("{} {}", p.id, b.name),
-                    loops: sec
-                        .loops
-                        .into_iter()
-                        .map(|lp| lp.into_iter().map(|q| [q.x, q.y]).collect())
-                        .collect(),
-                });
-            }
-        }
-    }
-    let elements = l
-        .elements
-        .iter()
-        .map(|e| svg::SvgElement {
-            label: format!("{} {} @{},{}", e.id, e.kit_entry, e.bore[0], e.bore[1]),
-            kind: e.kind.clone(),
-            shapes: vec![svg::SvgShape::Circle {
-                center: [e.position[0], e.position[1]],
-                radius: r,
-            }],
-            anchor: [e.position[0], e.position[1]],
-        })
-        .collect();
-    let arrows = l
-        .elements
-        .iter()
-        .flat_map(|e| e.contacts.iter())
-        .map(|c| svg::SvgArrow {
-            point: [c.point[0], c.point[1]],
-            normal: [c.normal[0], c.normal[1]],
-        })
-        .collect();
-    svg::SvgLayout {
-        title: format!("{} — {}", l.job, l.kit),
-        info: vec![
-            ("status".into(), format!("{:?}", l.status).to_lowercase()),
-            ("elements".into(), l.elements.len().to_string()),
-            ("drawn from".into(), "layout.json".into()),
-        ],
-        plate: ([o[0] - margin, o[1] - margin], hi),
-        pitch: t.pitch,
-        bore_radius: r,
-        bores,
-        outlines,
-        elements,
-        arrows,
-    }
-}
-
-/// A layout pose as an isometry (from its matrix when present, else xyz + rpy).
-fn pose_of(p: &crate::doc::layout::LayoutPose) -> Isometry3<f64> {
-    if let Some(m) = &p.matrix {
-        let mut hm = Matrix4::zeros();
-        for (i, row) in m.iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                hm[(i, j)] = *v;
-            }
-        }
-        let rot = Rotation3::from_matrix(&hm.fixed_view::<3, 3>(0, 0).into_owned());
-        Isometry3::from_parts(
-            Translation3::new(hm[(0, 3)], hm[(1, 3)], hm[(2, 3)]),
-            UnitQuaternion::from_rotation_matrix(&rot),
-        )
-    } else {
-        Isometry3::from_parts(
-            Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
-            UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
-        )
-    }
 }
 
 fn bill(h: &mut String, l: &LayoutDoc) {
@@ -1386,11 +944,6 @@ fn tradeoff(h: &mut String, l: &LayoutDoc) {
     section_close(h);
 }
 
-/// The force model of a layout's quality over its flat contacts (the planner's rule).
-fn layout_force_model(l: &LayoutDoc, name: ForceModelName) -> ForceModel {
-    crate::fixture::plan::force_model_by_source(name, l.contacts.iter().map(|c| c.source.as_str()))
-}
-
 fn wrench_space(h: &mut String, l: &LayoutDoc) {
     section_open(h, "wrench-space");
     if l.space != Space::Planar {
@@ -1412,62 +965,31 @@ fn wrench_space(h: &mut String, l: &LayoutDoc) {
 }
 
 fn wrench_panels(l: &LayoutDoc) -> std::result::Result<String, String> {
-    if l.contacts.is_empty() {
-        return Err("the layout has no contacts".into());
-    }
+    let Some(w) = &l.wrench_space else {
+        return Err("the layout records no wrench-space figure (written by an older clampwise, or no contacts)".into());
+    };
     let q = l.quality.as_ref();
-    let friction = FrictionOptions {
-        cone_points: q.map_or(FrictionOptions::default().cone_points, |q| q.cone_points),
-        ..FrictionOptions::default()
-    };
-    let sys = WrenchSystem::new(l.space, &l.to_contacts(), &l.frames(), &friction)
-        .map_err(|e| e.to_string())?;
     let fm_name = q.map_or(ForceModelName::Sum, |q| q.force_model);
-    let model = layout_force_model(l, fm_name);
-    let support = SupportSet::from_system(&sys, &model).map_err(|e| e.to_string())?;
-    // The facet that limits the measure (measures needing the part's boundary or the loads
-    // fall back to the ball).
-    let (kind, fallback) = match q.map(|q| q.measure) {
-        Some(MeasureName::BallK) => (MeasureKind::BallK, false),
-        Some(MeasureName::Axes) => (MeasureKind::Axes, false),
-        Some(MeasureName::Ball) | None => (MeasureKind::Ball, false),
-        Some(_) => (MeasureKind::Ball, true),
-    };
-    let opts = MeasureOptions {
-        model: Some(model.clone()),
-        tolerance: Tolerance {
-            rel_gap: crate::fixture::plan::QUALITY_REL_GAP,
-            max_iterations: crate::fixture::plan::MEASURE_MAX_ITERATIONS,
-        },
-        ..MeasureOptions::default()
-    };
-    let res = measure::measure(kind, &sys, &opts).map_err(|e| e.to_string())?;
-    let d = sys.dim;
-    // Contact of each wrench (for naming the facet's contacts).
-    let mut owner = Vec::with_capacity(sys.len());
-    for (ci, ws) in sys.contacts.iter().enumerate() {
-        owner.extend(std::iter::repeat_n(ci, ws.len()));
-    }
     let mut s = String::new();
     let _ = write!(
         s,
-        "<p class=\"note\">The feasible wrench set P of the layout ({} force model, {} wrenches from {} contacts, torques divided by ℓ) projected onto coordinate planes, as in Fig. 2.2 of the thesis; the first view looks down the torque axis. Recomputed here from the flat <code>contacts</code> and <code>bodies</code> of <code>layout.json</code>.</p>",
+        "<p class=\"note\">The feasible wrench set P of the layout ({} force model, {} wrenches from {} contacts, torques divided by ℓ) projected onto coordinate planes, as in Fig. 2.2 of the thesis; the first view looks down the torque axis. Computed by the planner from the flat <code>contacts</code> and <code>bodies</code> of <code>layout.json</code>.</p>",
         force_model_name(fm_name),
-        sys.len(),
-        sys.contacts.len()
+        w.wrenches,
+        w.contacts
     );
-    if res.closure {
+    if w.closure {
         let _ = write!(
             s,
-            "<p>Recomputed {} measure: <span id=\"wrench-space-measure\" data-value=\"{}\">{}</span>{}{}.</p>",
-            kind.name(),
-            exact(res.bounds.value),
-            esc(&num(res.bounds.value)),
+            "<p>{} measure of the drawing: <span id=\"wrench-space-measure\" data-value=\"{}\">{}</span>{}{}.</p>",
+            esc(&w.measure),
+            exact(w.value),
+            esc(&num(w.value)),
             match q {
-                Some(q) if !fallback => format!(
-                    " (layout.json: {}{})",
+                Some(q) if !w.fallback => format!(
+                    " (layout quality: {}{})",
                     esc(&num(q.value)),
-                    if (q.value - res.bounds.value).abs() <= 1e-6 * q.value.abs().max(1e-12) {
+                    if (q.value - w.value).abs() <= 1e-6 * q.value.abs().max(1e-12) {
                         ", agrees"
                     } else {
                         ", DIFFERS"
@@ -1475,7 +997,7 @@ fn wrench_panels(l: &LayoutDoc) -> std::result::Result<String, String> {
                 ),
                 _ => String::new(),
             },
-            if fallback {
+            if w.fallback {
                 "; the layout's own measure needs the part boundary or the loads, so the nearest facet is that of the ball measure"
             } else {
                 ""
@@ -1486,62 +1008,44 @@ fn wrench_panels(l: &LayoutDoc) -> std::result::Result<String, String> {
             "<p class=\"warn\">The origin is not inside P: no force closure, no nearest facet.</p>",
         );
     }
-    let facet = res.facet.as_ref().filter(|_| res.closure);
-    if let Some(f) = facet {
-        let mut names: Vec<String> = f
-            .support_points
-            .iter()
-            .filter_map(|&i| owner.get(i))
-            .map(|&ci| l.contacts[ci].source.clone())
-            .collect();
-        names.dedup();
-        let mut uniq: Vec<String> = Vec::new();
-        for n in names {
-            if !uniq.contains(&n) {
-                uniq.push(n);
-            }
-        }
+    if let Some(off) = w.facet_offset.filter(|_| w.closure) {
         let _ = write!(
             s,
             "<p>The nearest facet (red) is spanned by wrenches of <b>{}</b>; its distance from the origin is {}. The red dot is the foot of the perpendicular from the origin; the dashed circle is the largest ball's outline.</p>",
-            esc(&uniq.join(", ")),
-            esc(&num(f.offset))
+            esc(&w.facet_sources.join(", ")),
+            esc(&num(off))
         );
     }
-    let names = ["fx", "fy", "τz/ℓ"];
-    for j in 0..sys.bodies {
-        if sys.bodies > 1 {
+    let names = |a: &str| -> &'static str {
+        match a {
+            "fx" => "fx",
+            "fy" => "fy",
+            _ => "τz/ℓ",
+        }
+    };
+    let bodies = l.bodies.len();
+    for j in 0..bodies {
+        if bodies > 1 {
             let _ = write!(s, "<h3>Body {}</h3>", esc(&body_name(l, j)));
         }
         s.push_str("<div class=\"panels\">");
-        for (a, b) in [(0usize, 1usize), (0, 2), (1, 2)] {
-            let (ia, ib) = (3 * j + a, 3 * j + b);
-            let mut outline = Vec::with_capacity(PROJECTION_DIRECTIONS);
-            let mut out = vec![0.0; d];
-            let mut chosen = Vec::new();
-            for k in 0..PROJECTION_DIRECTIONS {
-                let t = std::f64::consts::TAU * k as f64 / PROJECTION_DIRECTIONS as f64;
-                let mut u = vec![0.0; d];
-                u[ia] = t.cos();
-                u[ib] = t.sin();
-                support.support_into(&u, &mut out, &mut chosen);
-                outline.push(nalgebra::Vector2::new(out[ia], out[ib]));
-            }
-            let hull = crate::gripper::hull::convex_hull(&outline);
-            let points: Vec<[f64; 2]> = sys.all_wrenches().map(|w| [w[ia], w[ib]]).collect();
-            let facet_pts: Vec<[f64; 2]> = facet
-                .map(|f| f.vertices.iter().map(|v| [v[ia], v[ib]]).collect())
-                .unwrap_or_default();
-            let foot = facet.map(|f| [f.normal[ia] * f.offset, f.normal[ib] * f.offset]);
-            let radius = (res.closure && kind == MeasureKind::Ball).then_some(res.bounds.value);
+        for p in l.projections.iter().filter(|p| p.body == j) {
+            let ai = ["fx", "fy", "tz"]
+                .iter()
+                .position(|x| *x == p.axes[0])
+                .unwrap_or(0);
+            let bi = ["fx", "fy", "tz"]
+                .iter()
+                .position(|x| *x == p.axes[1])
+                .unwrap_or(0);
             s.push_str(&projection_svg(
-                &format!("wrench-{j}-{}-{}", a, b),
-                (names[a], names[b]),
-                &hull.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
-                &points,
-                &facet_pts,
-                foot,
-                radius,
+                &format!("wrench-{j}-{ai}-{bi}"),
+                (names(&p.axes[0]), names(&p.axes[1])),
+                &p.outline,
+                &p.points,
+                &p.facet,
+                p.foot,
+                p.radius,
             ));
         }
         s.push_str("</div>");
@@ -1784,7 +1288,7 @@ fn gripper_section(h: &mut String, g: &GripperResult) {
     h.push_str("</table></details>");
 }
 
-fn assumptions(h: &mut String, l: &LayoutDoc, ctx: &Context) {
+fn assumptions(h: &mut String, l: &LayoutDoc) {
     section_open(h, "assumptions");
     let mut models: BTreeMap<String, usize> = BTreeMap::new();
     for c in &l.contacts {
@@ -1837,12 +1341,12 @@ fn assumptions(h: &mut String, l: &LayoutDoc, ctx: &Context) {
         l.table.extent[1],
         esc(&l.table.pattern)
     );
-    if let Some(j) = &ctx.job {
+    if let Some(m) = &l.mechanics {
         let _ = write!(
             h,
-            "<tr><th>Job document</th><td>found: gravity {}, density {} kg/m³</td></tr>",
-            if j.mechanics.gravity { "on" } else { "off" },
-            num(j.mechanics.density)
+            "<tr><th>Mechanics</th><td>gravity {}, density {} kg/m³</td></tr>",
+            if m.gravity { "on" } else { "off" },
+            num(m.density)
         );
     }
     h.push_str("</table><h3>Torque reference and characteristic length per body</h3><table><tr><th>Body</th><th>Torque reference (mm)</th><th>ℓ (mm)</th></tr>");
@@ -1856,21 +1360,14 @@ fn assumptions(h: &mut String, l: &LayoutDoc, ctx: &Context) {
             mm(b.characteristic_length)
         );
     }
-    h.push_str("</table><h3>Inputs</h3><table><tr><th>File</th><th>SHA-256 (at planning)</th><th>Check now</th></tr>");
-    for c in &ctx.inputs {
+    h.push_str("</table><h3>Inputs</h3><table><tr><th>File (from the job)</th><th>From the layout</th><th>SHA-256 (at planning)</th></tr>");
+    for c in &l.inputs {
         let _ = write!(
             h,
-            "<tr><td><code>{}</code></td><td><code>{}</code></td><td class=\"{}\">{}</td></tr>",
+            "<tr><td><code>{}</code></td><td><code>{}</code></td><td><code>{}</code></td></tr>",
             esc(&c.path),
-            esc(c.recorded.as_deref().unwrap_or("")),
-            if c.ok() {
-                "good"
-            } else if c.found.is_some() {
-                "bad"
-            } else {
-                "note"
-            },
-            esc(&c.status())
+            esc(c.from_layout.as_deref().unwrap_or("—")),
+            esc(&c.sha256)
         );
     }
     h.push_str("</table>");
@@ -1956,9 +1453,8 @@ mod tests {
         let mut l = sample();
         l.job = "<script>alert(1)</script> & co".into();
         l.bodies[0].id = "a\"b'<c>".into();
-        let dir = tempfile::tempdir().expect("dir");
-        let a = render(&l, dir.path()).expect("render");
-        let b = render(&l, dir.path()).expect("render");
+        let a = render(&l).expect("render");
+        let b = render(&l).expect("render");
         assert_eq!(a, b);
         assert!(!a.contains("<script"));
         assert!(a.contains("&lt;script&gt;alert(1)&lt;/script&gt; &amp; co"));
@@ -2020,8 +1516,7 @@ mod tests {
                 },
             ],
         });
-        let dir = tempfile::tempdir().expect("dir");
-        let a = render(&l, dir.path()).expect("render");
+        let a = render(&l).expect("render");
         assert!(a.contains("id=\"tradeoff-chart\""));
         assert_eq!(
             a.matches("class=\"chosen\"").count(),

@@ -1,6 +1,5 @@
 //! Outputs for people: the HTML review report, SVG drawings, the USD scene, the gripper
 //! program of a plan, and the writing of a plan's output folder.
-pub mod gripper;
 pub mod html;
 pub mod outputs;
 pub mod plot;

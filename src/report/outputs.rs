@@ -1,16 +1,25 @@
-//! Writing a plan's output folder: `layout.json`, `layout.svg`, `layout.usda`,
-//! `program.ngc` and `report.html`, each through a temporary name renamed when complete.
+//! Writing a plan's output folder — `layout.json`, `layout.svg`, `layout.usda`,
+//! `program.ngc` and `report.html` — as **one unit**: every file is rendered in memory
+//! first, written under a temporary name, and only when all are complete are they renamed
+//! into place together; outputs of an earlier run that this layout does not list are
+//! removed, so a folder never mixes two runs. A failed run removes its temporary files and
+//! leaves the folder as it was.
 //!
-//! Used by `clampwise plan` and by `clampwise batch`, so both write the same bytes.
+//! Everything is drawn from the layout document (plus the bodies' meshes for the scene,
+//! whose hashes the layout records), so `clampwise plan` and `clampwise report` write the
+//! same bytes. Used by `clampwise plan` and by `clampwise batch`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use crate::doc::job::{JobDoc, OutputFile};
-use crate::fixture::plan::Plan;
-use crate::part::TriMesh;
+use crate::doc::job::OutputFile;
+use crate::doc::layout::{LayoutDoc, LayoutStatus};
 use crate::{Error, Result};
 
-use super::{gripper, html, svg, usd};
+use super::usd::SceneMesh;
+use super::{html, svg, usd};
+
+/// Suffix of the temporary names outputs are written under before they are put in place.
+pub const TEMP_SUFFIX: &str = ".clampwise-tmp";
 
 /// `ok` or `infeasible`.
 pub fn status_name(feasible: bool) -> &'static str {
@@ -21,87 +30,98 @@ pub fn status_name(feasible: bool) -> &'static str {
     }
 }
 
-/// Writes the outputs the job asks for into `out` (created if missing) and returns the
-/// file names written, sorted. The layout's `outputs`, `gripper` and `warnings` are
-/// completed before `layout.json` is written; the report is rendered last, from the
-/// layout as written, so its figures are those of `layout.json`.
-pub fn write_outputs(
-    p: &mut Plan,
-    job: &JobDoc,
-    job_file: &Path,
-    out: &Path,
-) -> Result<Vec<String>> {
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let files = job.output_files();
-    let wants = |f: OutputFile| files.contains(&f);
-    let mut written: Vec<String> = files
-        .iter()
-        .filter(|f| **f != OutputFile::ProgramNgc)
-        .map(|f| f.file_name().to_string())
-        .collect();
-
-    // The gripper program first: its result goes into the layout.
-    let mut program_text = None;
-    if wants(OutputFile::ProgramNgc) {
-        match gripper::gripper_outputs(p, job, job_file)? {
-            Some((text, result)) => {
-                p.layout.gripper = Some(result);
-                program_text = Some(text);
-                written.push(OutputFile::ProgramNgc.file_name().to_string());
-            }
-            None => p
-                .layout
-                .warnings
-                .push("program.ngc was not written: the layout is infeasible, there is no pose to place the part in".into()),
-        }
-    }
-    written.sort();
-    p.layout.outputs = written.clone();
-
-    let title = format!("{} — {}", p.layout.job, p.kit.name);
-    if wants(OutputFile::LayoutSvg) {
-        svg::write_svg_file(&layout_svg(p, job, &title), &out.join("layout.svg"))?;
-    }
-    if wants(OutputFile::LayoutUsda) {
-        let parts: Vec<(String, TriMesh, nalgebra::Isometry3<f64>)> = p
-            .body_names
-            .iter()
-            .cloned()
-            .zip(p.assembly_meshes.iter().cloned())
-            .map(|(n, m)| (n, m, p.placement))
-            .collect();
-        let scene = usd::usd_from_fixture(&title, &p.kit, &p.lattice, &parts, &p.chosen);
-        usd::write_usda_file(&scene, &out.join("layout.usda"))?;
-    }
-    if let Some(text) = program_text {
-        crate::doc::common::write_atomic(&out.join("program.ngc"), &text)?;
-    }
-    // layout.json is always written: it is the record every other output is drawn from.
-    p.layout.write(&out.join("layout.json"))?;
-    if wants(OutputFile::ReportHtml) {
-        let text = html::render(&p.layout, out)?;
-        crate::doc::common::write_atomic(&out.join("report.html"), &text)?;
-    }
-    Ok(written)
+/// What a run writes: the layout (whose `outputs` name the files), the gripper program's
+/// text and the bodies' meshes for the scene.
+#[derive(Debug, Clone, Copy)]
+pub struct OutputSet<'a> {
+    /// The layout document.
+    pub layout: &'a LayoutDoc,
+    /// The program text (written when the layout lists `program.ngc`).
+    pub program: Option<&'a str>,
+    /// Body meshes in the assembly frame, body order.
+    pub meshes: &'a [SceneMesh],
 }
 
-/// The top-view drawing of a plan.
-pub fn layout_svg(p: &Plan, job: &JobDoc, title: &str) -> svg::SvgLayout {
-    let parts: Vec<(String, TriMesh)> = p
-        .body_names
-        .iter()
-        .cloned()
-        .zip(p.world_meshes.iter().cloned())
-        .collect();
-    let q = p.layout.quality.as_ref().map_or(0.0, |q| q.value);
-    let info = vec![
-        ("status".to_string(), status_name(p.feasible).to_string()),
-        (
-            "quality".to_string(),
-            format!("{} = {q:.6}", job.mechanics.measure.name()),
-        ),
-        ("elements".to_string(), p.chosen.len().to_string()),
-        ("seed".to_string(), p.layout.seed.to_string()),
-    ];
-    svg::svg_from_fixture(title, info, &p.kit, &p.lattice, &parts, &p.chosen)
+/// Renders every output the layout lists, in memory, as (file name, text).
+pub fn render_outputs(set: &OutputSet<'_>) -> Result<Vec<(&'static str, String)>> {
+    let l = set.layout;
+    let wants = |f: OutputFile| l.outputs.iter().any(|o| o == f.file_name());
+    let mut files: Vec<(&'static str, String)> = Vec::new();
+    if wants(OutputFile::LayoutSvg) {
+        files.push((
+            OutputFile::LayoutSvg.file_name(),
+            svg::write_svg(&svg::svg_from_layout(l, svg::layout_info(l))),
+        ));
+    }
+    if wants(OutputFile::LayoutUsda) {
+        let scene = usd::usd_from_layout(l, set.meshes);
+        files.push((OutputFile::LayoutUsda.file_name(), usd::write_usda(&scene)));
+    }
+    if wants(OutputFile::ProgramNgc) {
+        let text = set.program.ok_or_else(|| {
+            Error::numeric(
+                "outputs",
+                "the layout lists program.ngc but no program was planned",
+            )
+        })?;
+        files.push((OutputFile::ProgramNgc.file_name(), text.to_string()));
+    }
+    // layout.json is always written: it is the record every other output is drawn from.
+    files.push((OutputFile::LayoutJson.file_name(), l.to_json()?));
+    if wants(OutputFile::ReportHtml) {
+        files.push((OutputFile::ReportHtml.file_name(), html::render(l)?));
+    }
+    Ok(files)
+}
+
+/// Writes the outputs into `out` (created if missing) as one unit and returns the file
+/// names written, sorted.
+pub fn write_outputs(set: &OutputSet<'_>, out: &Path) -> Result<Vec<String>> {
+    let files = render_outputs(set)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let temp = |name: &str| out.join(format!(".{name}{TEMP_SUFFIX}"));
+    let mut written: Vec<PathBuf> = Vec::new();
+    let cleanup = |written: &[PathBuf]| {
+        for t in written {
+            let _ = std::fs::remove_file(t);
+        }
+    };
+    for (name, text) in &files {
+        let t = temp(name);
+        if let Err(e) = std::fs::write(&t, text) {
+            cleanup(&written);
+            let _ = std::fs::remove_file(&t);
+            return Err(Error::io(&t, e));
+        }
+        written.push(t);
+    }
+    // All complete: outputs of an earlier run that this one does not write go first, then
+    // the new files are put in place.
+    for f in OutputFile::ALL {
+        let name = f.file_name();
+        if !files.iter().any(|(n, _)| *n == name) {
+            let stale = out.join(name);
+            if stale.exists() {
+                if let Err(e) = std::fs::remove_file(&stale) {
+                    cleanup(&written);
+                    return Err(Error::io(&stale, e));
+                }
+            }
+        }
+    }
+    for (name, _) in &files {
+        let dest = out.join(name);
+        if let Err(e) = std::fs::rename(temp(name), &dest) {
+            cleanup(&written);
+            return Err(Error::io(&dest, e));
+        }
+    }
+    let mut names: Vec<String> = files.iter().map(|(n, _)| n.to_string()).collect();
+    names.sort();
+    Ok(names)
+}
+
+/// True when the layout says the plan succeeded.
+pub fn feasible(l: &LayoutDoc) -> bool {
+    l.status == LayoutStatus::Ok
 }

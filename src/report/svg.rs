@@ -8,6 +8,8 @@
 
 use std::fmt::Write as _;
 
+use crate::doc::layout::{ElementSolid, LayoutDoc};
+
 /// A bore to draw.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SvgBore {
@@ -406,76 +408,64 @@ pub fn write_svg_file(layout: &SvgLayout, path: &std::path::Path) -> crate::Resu
     crate::doc::common::write_atomic(path, &write_svg(layout))
 }
 
-/// Builds the top view from the planner's data: the kit's lattice, placed part meshes
-/// (table frame) with their names, and the chosen candidates. Part outlines are the
-/// cross-sections at mid-height of each part; element footprints are their solids seen from
-/// above.
-pub fn svg_from_fixture(
-    title: &str,
-    info: Vec<(String, String)>,
-    kit: &crate::fixture::Kit,
-    lattice: &crate::fixture::Lattice,
-    parts: &[(String, crate::part::TriMesh)],
-    chosen: &[crate::fixture::Candidate],
-) -> SvgLayout {
-    use crate::fixture::interference::{candidate_solids, element_pose};
-    use crate::fixture::section::cross_section;
-    use crate::fixture::Solid;
+/// The top-view drawing of a layout document: the table's bores (used ones marked), the
+/// bodies' outlines, the elements' footprints (their solids seen from above) with labels,
+/// and the element contacts' normals. `info` is the title block's rows.
+pub fn svg_from_layout(l: &LayoutDoc, info: Vec<(String, String)>) -> SvgLayout {
+    use super::usd::element_pose;
     use nalgebra::Point3;
-    let (plo, phi) = lattice.plate();
-    let used: Vec<_> = chosen.iter().map(|c| c.bore).collect();
-    let bores = lattice
-        .bores()
-        .into_iter()
-        .map(|b| {
-            let p = lattice.position(b);
-            SvgBore {
-                position: [p.x, p.y],
-                used: used.contains(&b),
-                label: b.label(),
-            }
+    let t = &l.table;
+    let used: Vec<String> = l
+        .elements
+        .iter()
+        .map(|e| {
+            e.bore_label
+                .clone()
+                .unwrap_or_else(|| format!("{},{}", e.bore[0], e.bore[1]))
         })
         .collect();
-    let outlines = parts
+    let bores = t
+        .bores
         .iter()
-        .map(|(name, m)| {
-            let loops = match m.bounding_box() {
-                Some((lo, hi)) => cross_section(m, 0.5 * (lo.z + hi.z))
-                    .loops
-                    .into_iter()
-                    .map(|lp| lp.into_iter().map(|p| [p.x, p.y]).collect())
-                    .collect(),
-                None => Vec::new(),
-            };
-            SvgOutline {
-                name: name.clone(),
-                loops,
-            }
+        .map(|b| SvgBore {
+            position: b.position,
+            used: used.contains(&b.label),
+            label: b.label.clone(),
+        })
+        .collect();
+    let outlines = l
+        .bodies
+        .iter()
+        .map(|b| SvgOutline {
+            name: b.id.clone(),
+            loops: b.outline.clone(),
         })
         .collect();
     let mut elements = Vec::new();
     let mut arrows = Vec::new();
-    for c in chosen {
-        let Some(el) = kit.elements.get(c.element) else {
-            continue;
-        };
-        let pose = element_pose(c);
-        let shapes = candidate_solids(c, el)
+    for (e, label) in l.elements.iter().zip(&used) {
+        let pose = element_pose(&e.position, e.orientation_deg);
+        let shapes = e
+            .solids
             .iter()
             .map(|s| match *s {
-                Solid::Cylinder { radius, offset, .. } => {
-                    let q = pose * Point3::new(offset.x, offset.y, 0.0);
+                ElementSolid::Cylinder { radius, center, .. } => {
+                    let q = pose * Point3::new(center[0], center[1], 0.0);
                     SvgShape::Circle {
                         center: [q.x, q.y],
                         radius,
                     }
                 }
-                Solid::Box { half, center } => SvgShape::Polygon(
+                ElementSolid::Box { size, center } => SvgShape::Polygon(
                     [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
                         .iter()
                         .map(|(sx, sy)| {
                             let q = pose
-                                * Point3::new(center.x + sx * half.x, center.y + sy * half.y, 0.0);
+                                * Point3::new(
+                                    center[0] + sx * 0.5 * size[0],
+                                    center[1] + sy * 0.5 * size[1],
+                                    0.0,
+                                );
                             [q.x, q.y]
                         })
                         .collect(),
@@ -483,29 +473,60 @@ pub fn svg_from_fixture(
             })
             .collect();
         elements.push(SvgElement {
-            label: format!("{} @{}", c.element_id, c.bore.label()),
-            kind: c.kind.name().to_string(),
+            label: format!("{} @{}", e.kit_entry, label),
+            kind: e.kind.clone(),
             shapes,
-            anchor: [c.position.x, c.position.y],
+            anchor: [e.position[0], e.position[1]],
         });
-        for k in &c.contacts {
+        for c in &e.contacts {
             arrows.push(SvgArrow {
-                point: [k.point.x, k.point.y],
-                normal: [k.normal.x, k.normal.y],
+                point: [c.point[0], c.point[1]],
+                normal: [c.normal[0], c.normal[1]],
             });
         }
     }
+    let margin = 0.5 * t.pitch;
+    let plate = t.plate.map_or_else(
+        || {
+            let o = t.origin;
+            (
+                [o[0] - margin, o[1] - margin],
+                [
+                    o[0] + (t.extent[0].max(1) - 1) as f64 * t.pitch + margin,
+                    o[1] + (t.extent[1].max(1) - 1) as f64 * t.pitch + margin,
+                ],
+            )
+        },
+        |p| (p[0], p[1]),
+    );
     SvgLayout {
-        title: title.to_string(),
+        title: format!("{} — {}", l.job, l.kit),
         info,
-        plate: ([plo.x, plo.y], [phi.x, phi.y]),
-        pitch: lattice.pitch,
-        bore_radius: lattice.bore_radius,
+        plate,
+        pitch: t.pitch,
+        bore_radius: 0.5 * t.bore_diameter,
         bores,
         outlines,
         elements,
         arrows,
     }
+}
+
+/// The title block of a layout's drawing: status, quality, elements, seed.
+pub fn layout_info(l: &LayoutDoc) -> Vec<(String, String)> {
+    let (name, q) = l
+        .quality
+        .as_ref()
+        .map_or(("quality", 0.0), |q| (q.measure.name(), q.value));
+    vec![
+        (
+            "status".to_string(),
+            format!("{:?}", l.status).to_lowercase(),
+        ),
+        ("quality".to_string(), format!("{name} = {q:.6}")),
+        ("elements".to_string(), l.elements.len().to_string()),
+        ("seed".to_string(), l.seed.to_string()),
+    ]
 }
 
 #[cfg(test)]

@@ -9,9 +9,18 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::part::TriMesh;
+use crate::doc::layout::{ElementSolid, LayoutDoc, LayoutPose};
+
+/// A triangle mesh as the stage writes it: points (m) and counter-clockwise index triples.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SceneMesh {
+    /// Points, m.
+    pub points: Vec<[f64; 3]>,
+    /// Triangles as indices into `points`.
+    pub triangles: Vec<[u32; 3]>,
+}
 
 /// The table: a plate with its top face at z = 0 and optional bores drawn as dark discs.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,30 +43,9 @@ pub struct UsdPart {
     /// Name (sanitized into a prim name).
     pub name: String,
     /// The surface in the part's frame.
-    pub mesh: TriMesh,
+    pub mesh: SceneMesh,
     /// Part frame → table frame.
     pub pose: Isometry3<f64>,
-}
-
-/// One solid of an element, in the element frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum UsdSolid {
-    /// Upright cylinder (axis z) centred at `center`.
-    Cylinder {
-        /// Radius.
-        radius: f64,
-        /// Height.
-        height: f64,
-        /// Centre of the cylinder.
-        center: [f64; 3],
-    },
-    /// Box of `size` centred at `center`.
-    Box {
-        /// Size along x, y, z.
-        size: [f64; 3],
-        /// Centre.
-        center: [f64; 3],
-    },
 }
 
 /// A fixture element: its kit entry's id (the prim name), pose and solids.
@@ -70,7 +58,7 @@ pub struct UsdElement {
     /// Element frame → table frame.
     pub pose: Isometry3<f64>,
     /// Solids in the element frame.
-    pub solids: Vec<UsdSolid>,
+    pub solids: Vec<ElementSolid>,
 }
 
 /// Everything the stage shows.
@@ -239,16 +227,15 @@ fn write_table(s: &mut String, t: &UsdTable) {
 }
 
 /// Flat 16-gon discs at height `z` over the bore centres.
-fn bore_discs(bores: &[[f64; 2]], r: f64, z: f64) -> TriMesh {
+fn bore_discs(bores: &[[f64; 2]], r: f64, z: f64) -> SceneMesh {
     const SIDES: usize = 16;
-    let mut m = TriMesh::default();
+    let mut m = SceneMesh::default();
     for b in bores {
-        let base = m.vertices.len() as u32;
-        m.vertices.push(Point3::new(b[0], b[1], z));
+        let base = m.points.len() as u32;
+        m.points.push([b[0], b[1], z]);
         for k in 0..SIDES {
             let a = k as f64 * std::f64::consts::TAU / SIDES as f64;
-            m.vertices
-                .push(Point3::new(b[0] + r * a.cos(), b[1] + r * a.sin(), z));
+            m.points.push([b[0] + r * a.cos(), b[1] + r * a.sin(), z]);
         }
         for k in 0..SIDES as u32 {
             m.triangles
@@ -258,12 +245,21 @@ fn bore_discs(bores: &[[f64; 2]], r: f64, z: f64) -> TriMesh {
     m
 }
 
-fn write_mesh(s: &mut String, name: &str, m: &TriMesh, ind: &str, color: Option<[f64; 3]>) {
+fn write_mesh(s: &mut String, name: &str, m: &SceneMesh, ind: &str, color: Option<[f64; 3]>) {
     let _ = writeln!(s, "{ind}def Mesh \"{name}\"");
     let _ = writeln!(s, "{ind}{{");
-    let (lo, hi) = m
-        .bounding_box()
-        .unwrap_or((Point3::origin(), Point3::origin()));
+    let (lo, hi) = match m.points.first() {
+        Some(f) => m
+            .points
+            .iter()
+            .fold((Point3::from(*f), Point3::from(*f)), |(lo, hi), p| {
+                (
+                    Point3::new(lo.x.min(p[0]), lo.y.min(p[1]), lo.z.min(p[2])),
+                    Point3::new(hi.x.max(p[0]), hi.y.max(p[1]), hi.z.max(p[2])),
+                )
+            }),
+        None => (Point3::origin(), Point3::origin()),
+    };
     let _ = writeln!(
         s,
         "{ind}    float3[] extent = [{}, {}]",
@@ -278,7 +274,7 @@ fn write_mesh(s: &mut String, name: &str, m: &TriMesh, ind: &str, color: Option<
         .flat_map(|t| t.iter().map(|i| i.to_string()))
         .collect();
     let _ = writeln!(s, "{ind}    int[] faceVertexIndices = [{}]", idx.join(", "));
-    let pts: Vec<String> = m.vertices.iter().map(|p| v3(p.x, p.y, p.z)).collect();
+    let pts: Vec<String> = m.points.iter().map(|p| v3(p[0], p[1], p[2])).collect();
     let _ = writeln!(s, "{ind}    point3f[] points = [{}]", pts.join(", "));
     if let Some(c) = color {
         let _ = writeln!(
@@ -328,7 +324,7 @@ fn write_element(s: &mut String, name: &str, e: &UsdElement) {
     };
     for (k, solid) in e.solids.iter().enumerate() {
         match *solid {
-            UsdSolid::Cylinder {
+            ElementSolid::Cylinder {
                 radius,
                 height,
                 center,
@@ -359,7 +355,7 @@ fn write_element(s: &mut String, name: &str, e: &UsdElement) {
                 );
                 let _ = writeln!(s, "            }}");
             }
-            UsdSolid::Box { size, center } => {
+            ElementSolid::Box { size, center } => {
                 let _ = writeln!(s, "            def Cube \"solid{k}\"");
                 let _ = writeln!(s, "            {{");
                 let _ = writeln!(
@@ -397,75 +393,76 @@ pub fn write_usda_file(scene: &UsdScene, path: &std::path::Path) -> crate::Resul
     crate::doc::common::write_atomic(path, &write_usda(scene))
 }
 
-/// The solids of a kit element as USD solids (element frame).
-pub fn usd_solids(solids: &[crate::fixture::Solid]) -> Vec<UsdSolid> {
-    solids
-        .iter()
-        .map(|s| match *s {
-            crate::fixture::Solid::Cylinder {
-                radius,
-                height,
-                offset,
-                z0,
-            } => UsdSolid::Cylinder {
-                radius,
-                height,
-                center: [offset.x, offset.y, z0 + 0.5 * height],
-            },
-            crate::fixture::Solid::Box { half, center } => UsdSolid::Box {
-                size: [2.0 * half.x, 2.0 * half.y, 2.0 * half.z],
-                center: [center.x, center.y, center.z],
-            },
-        })
-        .collect()
+/// A layout pose as an isometry (from its matrix when present, else xyz + rpy).
+pub fn pose_of(p: &LayoutPose) -> Isometry3<f64> {
+    if let Some(m) = &p.matrix {
+        let r = Rotation3::from_matrix(&nalgebra::Matrix3::new(
+            m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+        ));
+        Isometry3::from_parts(
+            Translation3::new(m[0][3], m[1][3], m[2][3]),
+            UnitQuaternion::from_rotation_matrix(&r),
+        )
+    } else {
+        Isometry3::from_parts(
+            Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+            UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
+        )
+    }
 }
 
-/// Builds the stage from the planner's data: the lattice (table and bores), the parts (mesh
-/// in the part frame, pose in the table frame) and the chosen candidates.
-pub fn usd_from_fixture(
-    title: &str,
-    kit: &crate::fixture::Kit,
-    lattice: &crate::fixture::Lattice,
-    parts: &[(String, TriMesh, Isometry3<f64>)],
-    chosen: &[crate::fixture::Candidate],
-) -> UsdScene {
-    use crate::fixture::interference::{candidate_solids, element_pose};
-    let (lo, hi) = lattice.plate();
-    let bores = lattice
-        .bores()
-        .into_iter()
-        .map(|b| {
-            let p = lattice.position(b);
-            [p.x, p.y]
-        })
-        .collect();
+/// The pose of a layout element: at its bore position, turned by its orientation.
+pub fn element_pose(position: &[f64; 3], orientation_deg: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(position[0], position[1], 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), orientation_deg.to_radians()),
+    )
+}
+
+/// Builds the stage from a layout document and the bodies' meshes (assembly frame, body
+/// order, as hashed in [`crate::doc::layout::LayoutBody::mesh_sha256`]); the meshes are
+/// posed by the layout's `placement`.
+pub fn usd_from_layout(l: &LayoutDoc, meshes: &[SceneMesh]) -> UsdScene {
+    let t = &l.table;
+    let r = 0.5 * t.bore_diameter;
+    let (lo, hi) = t.plate.map_or(([0.0, 0.0], [0.0, 0.0]), |p| (p[0], p[1]));
+    let placement = l
+        .placement
+        .as_ref()
+        .map_or_else(Isometry3::identity, pose_of);
     UsdScene {
-        title: title.to_string(),
+        title: format!("{} — {}", l.job, l.kit),
         table: Some(UsdTable {
-            lo: [lo.x, lo.y],
-            hi: [hi.x, hi.y],
-            thickness: lattice.thickness,
-            bores,
-            bore_radius: lattice.bore_radius,
+            lo,
+            hi,
+            thickness: t.thickness.unwrap_or(0.0),
+            bores: t.bores.iter().map(|b| b.position).collect(),
+            bore_radius: r,
         }),
-        parts: parts
+        parts: l
+            .bodies
             .iter()
-            .map(|(name, mesh, pose)| UsdPart {
-                name: name.clone(),
-                mesh: mesh.clone(),
-                pose: *pose,
+            .zip(meshes)
+            .map(|(b, m)| UsdPart {
+                name: b.id.clone(),
+                mesh: m.clone(),
+                pose: placement,
             })
             .collect(),
-        elements: chosen
+        elements: l
+            .elements
             .iter()
-            .filter_map(|c| {
-                let el = kit.elements.get(c.element)?;
-                Some(UsdElement {
-                    name: c.element_id.clone(),
-                    kind: format!("{} in bore {}", c.kind.name(), c.bore.label()),
-                    pose: element_pose(c),
-                    solids: usd_solids(&candidate_solids(c, el)),
-                })
+            .map(|e| UsdElement {
+                name: e.kit_entry.clone(),
+                kind: format!(
+                    "{} in bore {}",
+                    e.kind,
+                    e.bore_label
+                        .clone()
+                        .unwrap_or_else(|| format!("{},{}", e.bore[0], e.bore[1]))
+                ),
+                pose: element_pose(&e.position, e.orientation_deg),
+                solids: e.solids.clone(),
             })
             .collect(),
     }

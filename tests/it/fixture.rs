@@ -471,16 +471,36 @@ fn demo_scene() -> DemoScene {
     (kit, lattice, vec![("block #1".into(), local, pose)], chosen)
 }
 
+/// The demonstration scene as a layout document and the meshes the scene writer takes.
+fn demo_layout() -> (
+    clampwise::doc::LayoutDoc,
+    Vec<clampwise::report::usd::SceneMesh>,
+) {
+    let (kit, lattice, parts, chosen) = demo_scene();
+    let bodies: Vec<(String, TriMesh)> = parts
+        .iter()
+        .map(|(n, m, _)| (n.clone(), m.clone()))
+        .collect();
+    let l = clampwise::fixture::plan::record::scene_layout(
+        "demo job",
+        &kit,
+        &lattice,
+        &bodies,
+        &parts[0].2,
+        &chosen,
+    );
+    let meshes: Vec<TriMesh> = bodies.into_iter().map(|b| b.1).collect();
+    (l, clampwise::batch::scene_meshes(&meshes))
+}
+
 #[test]
 fn usd_stage_passes_usd_core_validators_and_is_reproducible() {
-    use clampwise::report::usd::{usd_from_fixture, write_usda, write_usda_file};
-    let (kit, lattice, parts, chosen) = demo_scene();
-    let scene = usd_from_fixture("demo job", &kit, &lattice, &parts, &chosen);
+    use clampwise::report::usd::{usd_from_layout, write_usda, write_usda_file};
+    let (layout, meshes) = demo_layout();
+    let scene = usd_from_layout(&layout, &meshes);
     assert!(!scene.elements.is_empty());
     let a = write_usda(&scene);
-    let b = write_usda(&usd_from_fixture(
-        "demo job", &kit, &lattice, &parts, &chosen,
-    ));
+    let b = write_usda(&usd_from_layout(&layout, &meshes));
     assert_eq!(a, b, "same input, same bytes");
     assert!(a.starts_with("#usda 1.0"));
     assert!(a.contains("upAxis = \"Z\"") && a.contains("metersPerUnit = 1"));
@@ -509,24 +529,11 @@ print("cylinders", len(cyl))
 
 #[test]
 fn svg_top_view_is_to_scale_labelled_and_reproducible() {
-    use clampwise::report::svg::{svg_from_fixture, write_svg};
-    let (kit, lattice, parts, chosen) = demo_scene();
-    let placed: Vec<(String, TriMesh)> = parts
-        .iter()
-        .map(|(n, m, p)| (n.clone(), m.transformed(p)))
-        .collect();
-    let info = vec![("Kit".to_string(), kit.name.clone())];
-    let a = write_svg(&svg_from_fixture(
-        "demo job",
-        info.clone(),
-        &kit,
-        &lattice,
-        &placed,
-        &chosen,
-    ));
-    let b = write_svg(&svg_from_fixture(
-        "demo job", info, &kit, &lattice, &placed, &chosen,
-    ));
+    use clampwise::report::svg::{svg_from_layout, write_svg};
+    let (layout, _) = demo_layout();
+    let info = vec![("Kit".to_string(), layout.kit.clone())];
+    let a = write_svg(&svg_from_layout(&layout, info.clone()));
+    let b = write_svg(&svg_from_layout(&layout, info));
     assert_eq!(a, b);
     if let Some(dir) = std::env::var_os("CLAMPWISE_KEEP_DRAWINGS") {
         // for looking at the drawing: CLAMPWISE_KEEP_DRAWINGS=/tmp cargo test ... svg_top_view

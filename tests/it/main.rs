@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per area (ripgrep style).
 
+mod architecture;
 mod batch;
 mod closure;
 mod common;

@@ -66,10 +66,7 @@ fn world_meshes(job_file: &Path, layout: &LayoutDoc) -> Vec<TriMesh> {
         let local: Vec<TriMesh> = if layout.space == Space::Planar {
             let poly = clampwise::part::load_profile(&src).expect("profile");
             let t = job.job.thickness.unwrap_or(10.0) * mpu;
-            vec![clampwise::fixture::plan::extrude::extrude(
-                poly.vertices(),
-                t,
-            )]
+            vec![clampwise::part::extrude::extrude(poly.vertices(), t)]
         } else {
             let opts = LoadOptions {
                 package_paths: spec
@@ -434,11 +431,16 @@ fn same_job_and_seed_give_identical_bytes() {
             let y = std::fs::read(b.path().join(f)).expect("second");
             assert!(x == y, "{name}: {f} differs between two runs");
         }
-        let text = std::fs::read_to_string(a.path().join("layout.json")).expect("layout");
-        assert!(
-            !text.contains(root().to_str().expect("utf-8")),
-            "no absolute paths"
-        );
+        let doc = LayoutDoc::read(&a.path().join("layout.json")).expect("layout");
+        for f in &doc.inputs {
+            assert!(!f.path.starts_with('/'), "{name}: absolute path {}", f.path);
+            let from = f.from_layout.as_deref().expect("path from the layout");
+            assert!(!from.starts_with('/'), "{name}: absolute path {from}");
+            assert!(
+                a.path().join(from).is_file(),
+                "{name}: {from} does not resolve from the layout's folder"
+            );
+        }
     }
 }
 
@@ -463,4 +465,82 @@ fn bad_job_exits_2() {
     .expect("write");
     let o = clampwise(&["plan", job.to_str().expect("utf-8")], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// A one-box job in `dir` (mm): `size` of the box, `files` the outputs it asks for.
+fn box_job(dir: &Path, size: [f64; 3], files: &str) -> PathBuf {
+    std::fs::write(dir.join("box.stl"), box_stl([0.0, 0.0, 0.0], size)).expect("write stl");
+    let job = format!(
+        "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nname = \"box\"\n\n\
+         [[parts]]\nid = \"box\"\nsource = \"box.stl\"\n\n\
+         [mechanics]\nunits = \"mm\"\nmu = 0.2\ncone_points = 4\n\n\
+         [goal]\nkind = \"max-scale\"\nelements = 3\nseed = 1\n\n\
+         [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
+         [outputs]\nfiles = [{files}]\n"
+    );
+    let file = dir.join("job.toml");
+    std::fs::write(&file, job).expect("write job");
+    file
+}
+
+#[test]
+fn a_part_larger_than_the_table_is_infeasible_with_a_layout_not_an_error() {
+    // 1.5 m: the System 16 plate is 1 m square, so no placement fits. A well-formed problem
+    // without a solution: exit 1, and layout.json says why.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let job = box_job(
+        dir.path(),
+        [1500.0, 1500.0, 20.0],
+        "\"layout.json\", \"report.html\"",
+    );
+    let (out, code, v) = run_plan(&job, None);
+    assert_eq!(code, 1, "{v}");
+    assert_eq!(v["status"], "infeasible");
+    let doc = LayoutDoc::read(&out.path().join("layout.json")).expect("layout");
+    let reason = doc.reason.clone().unwrap_or_default();
+    assert!(
+        reason.contains("no placement of the assembly fits the table"),
+        "{reason}"
+    );
+    assert!(doc.elements.is_empty());
+    assert!(out.path().join("report.html").is_file());
+}
+
+#[test]
+fn a_rerun_into_a_used_folder_leaves_only_its_own_outputs() {
+    // A first run writes the drawing and the scene; a second asks only for layout.json:
+    // the folder then holds one run's files, and no temporary names.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("out");
+    let job = box_job(
+        dir.path(),
+        [120.0, 80.0, 40.0],
+        "\"layout.json\", \"layout.svg\", \"layout.usda\", \"report.html\"",
+    );
+    let run = |job: &Path| {
+        let o = clampwise(
+            &[
+                "plan",
+                job.to_str().expect("utf-8"),
+                "-o",
+                out.to_str().expect("utf-8"),
+            ],
+            None,
+        );
+        o.status.code()
+    };
+    assert_eq!(run(&job), Some(0));
+    for f in ["layout.json", "layout.svg", "layout.usda", "report.html"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let job = box_job(dir.path(), [120.0, 80.0, 40.0], "\"layout.json\"");
+    assert_eq!(run(&job), Some(0));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .expect("out")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, vec!["layout.json".to_string()]);
+    let doc = LayoutDoc::read(&out.join("layout.json")).expect("layout");
+    assert_eq!(doc.outputs, vec!["layout.json".to_string()]);
 }

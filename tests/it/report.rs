@@ -449,11 +449,12 @@ fn check_example(name: &str) {
     let ext = external_references(&p);
     assert!(ext.is_empty(), "{name}: external references {ext:?}");
     check_figures(name, &p, &doc);
-    // The drawing is layout.svg inlined.
-    assert!(out.join("layout.svg").is_file());
+    // The drawing is layout.svg's, drawn from the layout: the same elements inline.
+    let svg_text = std::fs::read_to_string(out.join("layout.svg")).expect("layout.svg");
+    let inlined = clampwise::report::html::inline_svg(&svg_text).expect("plain drawing");
     assert!(
-        html.contains("layout.svg from the layout&#39;s folder, inlined"),
-        "{name}"
+        html.contains(inlined.trim_end()),
+        "{name}: drawing differs from layout.svg"
     );
     assert!(p
         .tags
@@ -516,6 +517,37 @@ fn check_example(name: &str) {
         first,
         "{name}: -o bytes differ"
     );
+    // layout.json copied alone into an empty folder: the same bytes, parts section filled.
+    let alone = tempfile::tempdir().expect("temp dir");
+    let copy = alone.path().join("layout.json");
+    std::fs::copy(&layout_file, &copy).expect("copy layout");
+    let o = clampwise(&["report", copy.to_str().expect("utf-8")], None);
+    assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+    assert_eq!(
+        std::fs::read(alone.path().join("report.html")).expect("report alone"),
+        first,
+        "{name}: report from the layout alone differs"
+    );
+    for part in &doc.parts {
+        let info = part
+            .inspect
+            .as_ref()
+            .unwrap_or_else(|| panic!("{name}: part {} has no inspection", part.id));
+        for b in &info.bodies {
+            assert!(
+                html.contains(&format!("<td class=\"n\">{}</td>", b.faces)),
+                "{name}: inspect face count {} of {} not shown",
+                b.faces,
+                b.name
+            );
+        }
+        if let Some(pr) = &info.profile {
+            assert!(
+                html.contains(&format!("<td class=\"n\">{}</td>", pr.vertices.len())),
+                "{name}: profile vertex count not shown"
+            );
+        }
+    }
 }
 
 #[test]
@@ -554,18 +586,14 @@ fn copy_example(name: &str) -> (tempfile::TempDir, PathBuf) {
 }
 
 #[test]
-fn parts_are_reread_and_a_changed_file_is_flagged() {
+fn report_reads_no_file_beside_the_layout() {
+    // The part file changed and layout.svg gone after planning: the report is the same
+    // bytes, drawn from what layout.json recorded (inspection figures, hashes, drawing).
     let (_dir, job) = copy_example("infeasible");
     let out = job.parent().expect("dir").join("out");
     plan_into(&job, &out);
     let layout = out.join("layout.json");
-    let html = std::fs::read_to_string(out.join("report.html")).expect("report");
-    // The part file is found in the folder above the layout, hash checked, and inspected.
-    assert!(
-        html.contains("found in the folder above the layout; SHA-256 matches"),
-        "part file not re-read"
-    );
-    assert!(!html.contains("HASH MISMATCH"));
+    let first = std::fs::read(out.join("report.html")).expect("report");
     let doc = LayoutDoc::read(&layout).expect("layout");
     let n_tri = clampwise::part::load(
         &job.with_file_name("cylinder.stl"),
@@ -576,36 +604,27 @@ fn parts_are_reread_and_a_changed_file_is_flagged() {
         .mesh
         .triangles
         .len();
+    let html = String::from_utf8(first.clone()).expect("utf-8");
     assert!(
         html.contains(&format!("<td class=\"n\">{n_tri}</td>")),
         "inspect face count {n_tri} not shown"
     );
-    assert_eq!(doc.parts.len(), 1);
-    // Change the part file (its solid name only: it still loads) and rebuild the report.
+    let sha = &doc
+        .inputs
+        .iter()
+        .find(|f| f.path == "cylinder.stl")
+        .expect("part input")
+        .sha256;
+    assert!(html.contains(sha.as_str()), "the part's hash is shown");
     let stl = job.with_file_name("cylinder.stl");
-    let text = std::fs::read_to_string(&stl).expect("ascii stl");
-    std::fs::write(&stl, text.replacen("solid cylinder", "solid cylindeR", 1)).expect("write");
-    let o = clampwise(&["report", layout.to_str().expect("utf-8")], None);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let html = std::fs::read_to_string(out.join("report.html")).expect("report");
-    assert!(
-        html.contains("HASH MISMATCH"),
-        "a changed part file must be flagged"
-    );
-    let p = parse_html(&html).expect("well-formed");
-    assert!(external_references(&p).is_empty());
-    // The part file gone: said so, still a complete report; layout.svg gone: drawn again.
     std::fs::remove_file(&stl).expect("rm");
     std::fs::remove_file(out.join("layout.svg")).expect("rm svg");
     let o = clampwise(&["report", layout.to_str().expect("utf-8")], None);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let html = std::fs::read_to_string(out.join("report.html")).expect("report");
-    assert!(html.contains("not found beside the layout"));
-    assert!(html.contains("drawn from layout.json"));
-    let p = parse_html(&html).expect("well-formed");
-    for id in SECTION_IDS {
-        assert!(p.by_id(id).is_some(), "{id}");
-    }
+    assert_eq!(
+        std::fs::read(out.join("report.html")).expect("report"),
+        first
+    );
 }
 
 #[test]

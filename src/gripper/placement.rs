@@ -19,7 +19,6 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::doc::job::{BodyRef, Direction, GripperSpec, JobDoc};
 use crate::doc::layout::{GripperResult, GripperTraceRow, LayoutPart};
-use crate::fixture::plan::Plan;
 use crate::gripper::diameter::DiameterFunction;
 use crate::gripper::parallel_jaw::{
     start_width, GripperConfig, DEFAULT_BEAM_SPACING, DEFAULT_JAW_LENGTH,
@@ -46,10 +45,21 @@ const LENGTH_STEPS: f64 = 1e12;
 /// Angles in the layout are rounded to 1 / this (degrees).
 const ANGLE_STEPS: f64 = 1e9;
 
+/// The planned layout as the gripper sees it: the parts placed on the table.
+#[derive(Debug, Clone, Copy)]
+pub struct PlacedParts<'a> {
+    /// True when the layout is feasible (an infeasible layout has no pose to place in).
+    pub feasible: bool,
+    /// The layout's parts with their poses.
+    pub parts: &'a [LayoutPart],
+    /// Body meshes in the table frame (body order).
+    pub world_meshes: &'a [TriMesh],
+}
+
 /// The program text and its summary for the job's `[gripper]`, or `None` when the plan
 /// has no pose to place the part in (infeasible).
 pub fn gripper_outputs(
-    p: &Plan,
+    placed: &PlacedParts<'_>,
     job: &JobDoc,
     job_file: &Path,
 ) -> Result<Option<(String, GripperResult)>> {
@@ -61,7 +71,7 @@ pub fn gripper_outputs(
         )
         .with_hint("add a [gripper] section or leave program.ngc out of outputs.files"));
     };
-    if !p.feasible {
+    if !placed.feasible {
         return Ok(None);
     }
     let units = job.mechanics.units;
@@ -75,7 +85,7 @@ pub fn gripper_outputs(
     };
     let in_job = |mm: f64| format!("{} {unit_name}", short(mm / mm_per_job));
 
-    let lp = gripped_part(p, spec, job_file)?;
+    let lp = gripped_part(placed.parts, spec, job_file)?;
     let pose = &lp.pose;
     let origin = Vector3::from(pose.xyz);
     let yaw = pose.rpy[2];
@@ -87,7 +97,7 @@ pub fn gripper_outputs(
     let meshes: Vec<TriMesh> = lp
         .bodies
         .iter()
-        .filter_map(|&b| p.world_meshes.get(b))
+        .filter_map(|&b| placed.world_meshes.get(b))
         .map(|m| m.transformed(&to_pick))
         .collect();
     let (lo, hi) = height_range(&meshes).ok_or_else(|| {
@@ -310,8 +320,11 @@ pub fn gripper_outputs(
 
 /// The layout part the gripper picks: `gripper.part` as a part id or a body index (the
 /// part owning that body), the first part by default.
-fn gripped_part<'a>(p: &'a Plan, spec: &GripperSpec, job_file: &Path) -> Result<&'a LayoutPart> {
-    let parts = &p.layout.parts;
+fn gripped_part<'a>(
+    parts: &'a [LayoutPart],
+    spec: &GripperSpec,
+    job_file: &Path,
+) -> Result<&'a LayoutPart> {
     let found = match &spec.part {
         None => parts.first(),
         Some(BodyRef::Id(id)) => parts.iter().find(|lp| &lp.id == id),

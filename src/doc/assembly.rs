@@ -1,0 +1,207 @@
+//! The parts of a job loaded as one assembly: every part file read (URDF, meshes, planar
+//! profiles extruded to prisms), posed in the assembly frame, with the bookkeeping the
+//! planner needs (which bodies belong to which part, their masses and names).
+//!
+//! This is the file-reading end of `clampwise plan`; everything after it works on the
+//! loaded [`JobAssembly`] and reads no files.
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+
+use super::job::{JobDoc, Pose};
+use super::kit::LengthUnit;
+use super::layout::{BodyInspection, PartInspection, ProfileInspection};
+use crate::error::{Error, Result};
+use crate::part::{Assembly, Body, GeometrySource, LoadOptions, Units};
+use crate::wrench::Space;
+
+/// A job's parts as one assembly with its bookkeeping.
+#[derive(Debug, Clone)]
+pub struct JobAssembly {
+    /// The bodies, in body order (contact `body` indices refer to it), in the assembly frame.
+    pub assembly: Assembly,
+    /// Per part: its body indices.
+    pub part_bodies: Vec<Vec<usize>>,
+    /// Per part: its pose in the assembly frame.
+    pub part_poses: Vec<Isometry3<f64>>,
+    /// Per body: mass in kg.
+    pub masses: Vec<f64>,
+    /// Per body: name (`part` for a one-body part, else `part/link`).
+    pub names: Vec<String>,
+    /// Per body: part index.
+    pub owner: Vec<usize>,
+    /// Per part: what was loaded from its file (the figures of `clampwise inspect`).
+    pub inspections: Vec<PartInspection>,
+}
+
+impl JobAssembly {
+    /// The first body of part `part` (the body a part-level load or contact refers to).
+    pub fn first_body(&self, part: usize) -> Option<usize> {
+        self.part_bodies.get(part).and_then(|v| v.first().copied())
+    }
+}
+
+/// The part-file unit of a job length unit.
+pub fn units_of(u: LengthUnit) -> Units {
+    match u {
+        LengthUnit::Mm => Units::Millimetre,
+        LengthUnit::M => Units::Metre,
+        LengthUnit::In => Units::Inch,
+    }
+}
+
+/// A job pose (`xyz` in job units, `rpy` in degrees) as an isometry in metres.
+pub fn pose_of(p: Option<&Pose>, mpu: f64) -> Isometry3<f64> {
+    match p {
+        None => Isometry3::identity(),
+        Some(p) => Isometry3::from_parts(
+            Translation3::new(p.xyz[0] * mpu, p.xyz[1] * mpu, p.xyz[2] * mpu),
+            UnitQuaternion::from_euler_angles(
+                p.rpy[0].to_radians(),
+                p.rpy[1].to_radians(),
+                p.rpy[2].to_radians(),
+            ),
+        ),
+    }
+}
+
+/// Loads every part of `job` (read from `file`; part paths are relative to its folder).
+pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let mpu = job.metres_per_unit();
+    let mut out = JobAssembly {
+        assembly: Assembly::default(),
+        part_bodies: Vec::new(),
+        part_poses: Vec::new(),
+        masses: Vec::new(),
+        names: Vec::new(),
+        owner: Vec::new(),
+        inspections: Vec::new(),
+    };
+    for (pi, spec) in job.parts.iter().enumerate() {
+        let src = dir.join(&spec.source);
+        let opts = LoadOptions {
+            package_paths: spec
+                .package_path
+                .iter()
+                .map(|(k, v)| (k.clone(), dir.join(v)))
+                .collect(),
+            // URDF lengths are metres by specification: no unit applies to them.
+            units: (crate::part::load::extension(&src) != "urdf")
+                .then(|| units_of(spec.units.unwrap_or(job.mechanics.units))),
+            ..LoadOptions::default()
+        };
+        let (asm, inspection) = if job.space() == Space::Planar {
+            let prof = crate::part::read_profile(&src, &opts)?;
+            let p = &prof.polygon;
+            let inspection = PartInspection {
+                kind: "profile".into(),
+                units: prof.units.to_string(),
+                bodies: Vec::new(),
+                profile: Some(ProfileInspection {
+                    vertices: p.vertices().iter().map(|v| [v.x, v.y]).collect(),
+                    area: p.area(),
+                    centroid: [p.centroid().x, p.centroid().y],
+                    convex: p.is_convex(),
+                }),
+                warnings: prof.warnings.clone(),
+            };
+            let h = job
+                .job
+                .thickness
+                .unwrap_or(super::job::DEFAULT_PLANAR_THICKNESS)
+                * mpu;
+            let mesh = crate::part::extrude::extrude(prof.polygon.vertices(), h);
+            let mp = mesh.mass_properties();
+            let cl = mesh.max_distance_from(&mp.center_of_mass);
+            let asm = Assembly {
+                bodies: vec![Body {
+                    name: spec.id.clone(),
+                    source: src.clone(),
+                    mesh_files: Vec::new(),
+                    geometry: GeometrySource::Profile,
+                    mesh,
+                    pose: Isometry3::identity(),
+                    volume: mp.volume,
+                    mass: None,
+                    center_of_mass: mp.center_of_mass,
+                    characteristic_length: cl,
+                    watertight: true,
+                    warnings: prof.warnings,
+                }],
+                warnings: Vec::new(),
+            };
+            (asm, inspection)
+        } else {
+            let loaded = crate::part::load_with_info(&src, &opts)?;
+            let kind = if crate::part::load::extension(&src) == "urdf" {
+                "urdf"
+            } else {
+                "mesh"
+            };
+            let inspection = PartInspection {
+                kind: kind.into(),
+                units: loaded.input_units.to_string(),
+                bodies: loaded.assembly.bodies.iter().map(inspect_body).collect(),
+                profile: None,
+                warnings: loaded.assembly.warnings.clone(),
+            };
+            (loaded.assembly, inspection)
+        };
+        out.inspections.push(inspection);
+        let iso = pose_of(spec.pose.as_ref(), mpu);
+        let total_volume: f64 = asm.bodies.iter().map(|b| b.volume.abs()).sum();
+        let multi = asm.bodies.len() > 1;
+        let mut idx = Vec::new();
+        for mut b in asm.bodies {
+            b.mesh = b.mesh.transformed(&iso);
+            b.pose = iso * b.pose;
+            b.center_of_mass = iso * b.center_of_mass;
+            let mass = match spec.mass {
+                Some(m) if total_volume > 0.0 => m * b.volume.abs() / total_volume,
+                _ => b.mass.unwrap_or(job.mechanics.density * b.volume.abs()),
+            };
+            let name = if multi {
+                format!("{}/{}", spec.id, b.name)
+            } else {
+                spec.id.clone()
+            };
+            idx.push(out.assembly.bodies.len());
+            out.masses.push(mass);
+            out.names.push(name);
+            out.owner.push(pi);
+            out.assembly.bodies.push(b);
+        }
+        out.assembly.warnings.extend(asm.warnings);
+        out.part_bodies.push(idx);
+        out.part_poses.push(iso);
+    }
+    if out.assembly.bodies.is_empty() {
+        return Err(Error::input(file, "parts", "no bodies were loaded"));
+    }
+    Ok(out)
+}
+
+/// One loaded body as `clampwise inspect` reports it (in the part's own frame).
+pub fn inspect_body(b: &Body) -> BodyInspection {
+    BodyInspection {
+        name: b.name.clone(),
+        geometry: serde_json::to_value(b.geometry)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
+        vertices: b.mesh.vertices.len(),
+        faces: b.mesh.triangles.len(),
+        volume: b.volume,
+        center_of_mass: [b.center_of_mass.x, b.center_of_mass.y, b.center_of_mass.z],
+        bbox: b
+            .mesh
+            .bounding_box()
+            .map(|(lo, hi)| [[lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z]]),
+        characteristic_length: b.characteristic_length,
+        watertight: b.watertight,
+        mass: b.mass,
+        warnings: b.warnings.clone(),
+    }
+}
