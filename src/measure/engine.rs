@@ -997,8 +997,13 @@ impl<'a> Engine<'a> {
         (0..d).all(|m| m == j as usize || self.vmark[self.fverts[go + m] as usize] == st)
     }
 
-    /// Beneath–beyond insertion of vertex `s` seen from facet `start`.
-    fn insert(&mut self, s: u32, start: u32) {
+    /// Beneath–beyond insertion of vertex `s` seen from facet `start`. Returns `false`
+    /// when the new facets could not all be connected (a ridge through `s` with no
+    /// partner: the visibility test, decided facet by facet with a tolerance, gave a
+    /// visible region whose horizon is not a closed cycle of ridges). The surface is then
+    /// no longer closed and the caller must stop: the bounds it held *before* this step
+    /// stay certified, none after it would be.
+    fn insert(&mut self, s: u32, start: u32) -> bool {
         let d = self.d;
         let eps = FACET_EPS * self.scale;
         self.stamp = self.stamp.wrapping_add(2);
@@ -1151,13 +1156,20 @@ impl<'a> Engine<'a> {
                 slot = (slot + 1) & mask;
             }
         }
-        for &g in &w.new {
-            let f = &self.facets[g as usize];
-            // Expansion: keyed by b/h_L(a); enclosing the origin: by the offset b.
-            let k = if self.keyed { f.key } else { f.b_min };
-            self.heap.push(HeapItem(k, g));
+        let closed = w.new.iter().all(|&g| {
+            let go = g as usize * d;
+            self.fnbr[go..go + d].iter().all(|&n| n != u32::MAX)
+        });
+        if closed {
+            for &g in &w.new {
+                let f = &self.facets[g as usize];
+                // Expansion: keyed by b/h_L(a); enclosing the origin: by the offset b.
+                let k = if self.keyed { f.key } else { f.b_min };
+                self.heap.push(HeapItem(k, g));
+            }
         }
         self.iw = w;
+        closed
     }
 
     /// Phase 2: grow Q until the origin is strictly inside. Returns `Some(separating)`
@@ -1194,7 +1206,11 @@ impl<'a> Engine<'a> {
                 // Numerically stuck on a facet through (almost) the origin.
                 return Some(Some(a()));
             }
-            self.insert(s, f);
+            if !self.insert(s, f) {
+                // The surface could not be closed around the new point: give up proving
+                // closure, as at the caps.
+                return Some(Some(self.normal(f).to_vec()));
+            }
         }
     }
 
@@ -1305,6 +1321,23 @@ impl<'a> Engine<'a> {
         upper
     }
 
+    /// [`Engine::refine_upper`] from the best queried direction `best_dir`, the normal of
+    /// the facet `f` the run stopped on and the lowest-key facets in the heap.
+    fn refine_at_stop(&mut self, best_dir: &[f64], f: u32, upper: f64) -> f64 {
+        let mut starts = vec![best_dir.to_vec()];
+        starts.push(self.normal(f).to_vec());
+        let mut popped = Vec::new();
+        while starts.len() < REFINE_STARTS {
+            let Some(item) = self.heap.pop() else { break };
+            if self.facets[item.1 as usize].alive {
+                starts.push(self.normal(item.1).to_vec());
+            }
+            popped.push(item);
+        }
+        self.heap.extend(popped);
+        self.refine_upper(&starts, upper)
+    }
+
     fn expand(
         mut self,
         tol: &Tolerance,
@@ -1360,26 +1393,21 @@ impl<'a> Engine<'a> {
             if gap_ok || self.queries >= tol.max_iterations || self.facets.len() >= MAX_FACETS {
                 self.drop_last();
                 if !gap_ok {
-                    // Stopped on a cap: tighten the upper bound from the best queried
-                    // direction and the lowest-key facets.
-                    let mut starts = vec![best_dir.clone()];
-                    starts.push(self.normal(f).to_vec());
-                    let mut popped = Vec::new();
-                    while starts.len() < REFINE_STARTS {
-                        let Some(item) = self.heap.pop() else { break };
-                        if self.facets[item.1 as usize].alive {
-                            starts.push(self.normal(item.1).to_vec());
-                        }
-                        popped.push(item);
-                    }
-                    self.heap.extend(popped);
-                    upper = self.refine_upper(&starts, upper);
+                    // Stopped on a cap: tighten the upper bound.
+                    upper = self.refine_at_stop(&best_dir, f, upper);
                 }
                 self.heap.push(HeapItem(key, f));
                 last = Some((f, f64::NAN));
                 break;
             }
-            self.insert(s, f);
+            if !self.insert(s, f) {
+                // The step left the surface open: stop with the bounds certified before
+                // it (`lower` is the key of `f`, a facet of the closed surface that was;
+                // its data stays stored though the step removed it).
+                upper = self.refine_at_stop(&best_dir, f, upper);
+                last = Some((f, f64::NAN));
+                break;
+            }
         }
         let Some((f, h)) = last else {
             // No facet left (cannot happen with a closed surface): report nothing certain.
@@ -1564,5 +1592,124 @@ mod tests {
             None,
         );
         assert!((r.bounds.value - 1.0).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod stack_tests {
+    //! Issue 18: two boxes stacked (a two-link URDF assembly, ℝ¹²) once panicked the
+    //! engine in `insert` on a neighbour slot left unconnected. These runs cover the wrench
+    //! sets such a stack gives: table supports, part–part contacts at the interface
+    //! corners, clamps on a grid of face points (many coplanar and symmetric wrenches).
+    use super::*;
+    use crate::measure::cross;
+    use crate::wrench::{BodyFrame, ConeApprox, Contact, ContactModel, FrictionOptions, Space};
+    use nalgebra::{Point3, Vector3};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The wrenches of two unit cubes stacked on the table, with 1–4 clamps on grid
+    /// points of their free faces.
+    fn stack(seed: u64) -> Vec<DVector<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let grid = [-0.5, -0.25, 0.0, 0.25, 0.5];
+        let pick = |rng: &mut ChaCha8Rng| grid[rng.random_range(0..grid.len())];
+        let model = ContactModel::Coulomb { mu: 0.25 };
+        let mut cs = Vec::new();
+        for (x, y) in [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)] {
+            cs.push(Contact {
+                point: Point3::new(x, y, 0.0),
+                normal: Vector3::z(),
+                body: 0,
+                reaction_body: None,
+                model: model.clone(),
+            });
+            cs.push(Contact {
+                point: Point3::new(x, y, 1.0),
+                normal: Vector3::z(),
+                body: 1,
+                reaction_body: Some(0),
+                model: model.clone(),
+            });
+        }
+        for _ in 0..rng.random_range(1..5) {
+            let body = rng.random_range(0..2usize);
+            let zc = 0.5 + body as f64;
+            let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+            let (p, n) = match rng.random_range(0..5) {
+                0 => (Point3::new(a, b, zc + 0.5), -Vector3::z()),
+                1 => (Point3::new(0.5, a, zc + c), -Vector3::x()),
+                2 => (Point3::new(-0.5, a, zc + c), Vector3::x()),
+                3 => (Point3::new(a, 0.5, zc + c), -Vector3::y()),
+                _ => (Point3::new(a, -0.5, zc + c), Vector3::y()),
+            };
+            cs.push(Contact {
+                point: p,
+                normal: n,
+                body,
+                reaction_body: None,
+                model: model.clone(),
+            });
+        }
+        let frames: Vec<BodyFrame> = (0..2)
+            .map(|b| BodyFrame {
+                torque_reference: Point3::new(0.0, 0.0, 0.5 + b as f64),
+                characteristic_length: 0.866,
+            })
+            .collect();
+        let friction = FrictionOptions {
+            cone_points: [3, 4, 8][seed as usize % 3],
+            approx: if seed % 2 == 0 {
+                ConeApprox::EdgesOnly
+            } else {
+                ConeApprox::UnitForces
+            },
+        };
+        let sys = WrenchSystem::new(Space::Spatial, &cs, &frames, &friction).expect("system");
+        sys.all_wrenches().cloned().collect()
+    }
+
+    #[test]
+    fn two_box_stacks_give_bracketing_bounds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(18);
+        let mut closed = 0;
+        for seed in 0..24 {
+            let pts = stack(seed);
+            for sub in 0..3 {
+                let ps: Vec<DVector<f64>> = if sub == 0 {
+                    pts.clone()
+                } else {
+                    pts.iter()
+                        .filter(|_| rng.random_bool(0.7))
+                        .cloned()
+                        .collect()
+                };
+                let set = SupportSet::hull(&ps);
+                for target in [Target::BallPerBody { block: 6 }, Target::Ball] {
+                    let r = run(&set, &target, &Tolerance::default(), None);
+                    let b = &r.bounds;
+                    assert!(b.lower.is_finite() && b.upper.is_finite(), "{seed}/{sub}");
+                    assert!(b.lower <= b.upper, "{seed}/{sub}: {b:?}");
+                    if !r.closure {
+                        continue;
+                    }
+                    closed += 1;
+                    // The axis-ray LP bounds are certified independently: the two brackets
+                    // must overlap.
+                    let lp = cross::axis_ray_bounds(&set, &target)
+                        .expect("LP")
+                        .expect("ball target");
+                    assert!(
+                        lp.lower <= b.upper * (1.0 + 1e-7),
+                        "{seed}/{sub}: {lp:?} {b:?}"
+                    );
+                    assert!(
+                        b.lower <= lp.upper * (1.0 + 1e-7),
+                        "{seed}/{sub}: {lp:?} {b:?}"
+                    );
+                }
+            }
+        }
+        assert!(closed >= 20, "{closed}");
     }
 }

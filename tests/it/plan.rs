@@ -464,3 +464,42 @@ fn bad_job_exits_2() {
     let o = clampwise(&["plan", job.to_str().expect("utf-8")], None);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// Two boxes stacked in one URDF (issue 18: `plan` once panicked in the measure engine on
+/// such a stack). With a fixed and a revolute joint, two seeds: the plan finishes and
+/// reports a layout.
+#[test]
+fn two_box_urdf_stack_plans() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (seed, joint) in [(0, "fixed"), (1, "revolute")] {
+        let extra = if joint == "revolute" {
+            r#"<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>"#
+        } else {
+            ""
+        };
+        let urdf = format!(
+            r#"<?xml version="1.0"?>
+<robot name="stack">
+  <link name="bottom"><collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.05 0.05 0.05"/></geometry></collision></link>
+  <link name="top"><collision><origin xyz="0 0 0.025" rpy="0 0 0"/><geometry><box size="0.05 0.05 0.05"/></geometry></collision></link>
+  <joint name="b2t" type="{joint}"><parent link="bottom"/><child link="top"/><origin xyz="0 0 0.05" rpy="0 0 0"/>{extra}</joint>
+</robot>
+"#
+        );
+        std::fs::write(dir.path().join("stack.urdf"), urdf).expect("write urdf");
+        let job = format!(
+            "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nname = \"stack\"\n\n\
+             [[parts]]\nid = \"stack\"\nsource = \"stack.urdf\"\n\n\
+             [assembly]\ncontacts = \"auto\"\ntolerance = 0.05\n\n\
+             [mechanics]\nunits = \"mm\"\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
+             [goal]\nkind = \"min-cover\"\nquality = 0.004\nseed = {seed}\n\n\
+             [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
+             [outputs]\nfiles = [\"layout.json\"]\n"
+        );
+        let job_file = dir.path().join(format!("job{seed}.toml"));
+        std::fs::write(&job_file, job).expect("write job");
+        let (_out, code, v) = run_plan(&job_file, None);
+        assert_eq!(code, 0, "{joint} joint, seed {seed}: {v}");
+        assert_eq!(v["bodies"], 2, "{v}");
+    }
+}
