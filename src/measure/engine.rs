@@ -1622,14 +1622,14 @@ mod stack_tests {
                 normal: Vector3::z(),
                 body: 0,
                 reaction_body: None,
-                model: model.clone(),
+                model,
             });
             cs.push(Contact {
                 point: Point3::new(x, y, 1.0),
                 normal: Vector3::z(),
                 body: 1,
                 reaction_body: Some(0),
-                model: model.clone(),
+                model,
             });
         }
         for _ in 0..rng.random_range(1..5) {
@@ -1648,7 +1648,7 @@ mod stack_tests {
                 normal: n,
                 body,
                 reaction_body: None,
-                model: model.clone(),
+                model,
             });
         }
         let frames: Vec<BodyFrame> = (0..2)
