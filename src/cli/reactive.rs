@@ -4,17 +4,20 @@
 use super::Outcome;
 use clampwise::doc::common::write_atomic;
 use clampwise::gripper::diameter::DiameterFunction;
+use clampwise::gripper::feasibility::{refusal, step_budget};
 use clampwise::gripper::parallel_jaw::{
     default_start, simulate_direct, trace_csv, Ending, GripperConfig, Pose, RunOptions,
-    DEFAULT_JAW_LENGTH, DEFAULT_MAX_WIDTH,
 };
-use clampwise::gripper::program::{write_program, ProgramSettings};
+use clampwise::gripper::program::{write_program, GripperHeader, ProgramSettings};
 use clampwise::gripper::svg::run_svg;
 use clampwise::{Error, Result};
 use std::path::PathBuf;
 
 /// Millimetres per metre: parts are loaded in metres, the gripper works in millimetres.
 pub const MM_PER_M: f64 = 1000.0;
+/// Control ticks per beam spacing without a program header: a translation or a close
+/// moves D / this per tick (as `plan` writes programs).
+pub const TICKS_PER_BEAM_SPACING: f64 = 20.0;
 /// Tolerance (mm of diameter) added to D12 when checking the final orientation against the
 /// valley predicted from the exact diameter function.
 const VALLEY_TOLERANCE_STEPS: f64 = 4.0;
@@ -53,30 +56,9 @@ pub struct Args {
     /// Initial rotation direction.
     #[arg(long, value_enum, default_value = "cw")]
     direction: Dir,
-    /// Distance D between beams 1 and 2 on each jaw (mm); D12 = 2D.
-    #[arg(long, default_value_t = 0.8)]
-    beam_spacing: f64,
-    /// Use one emitter/detector pair per jaw with two intensity thresholds.
-    #[arg(long)]
-    virtual_beams: bool,
-    /// Standard deviation of the beam sensor noise (mm).
-    #[arg(long, default_value_t = 0.0)]
-    noise: f64,
-    /// Hysteresis of the beam readings (mm; default twice the noise).
-    #[arg(long)]
-    hysteresis: Option<f64>,
-    /// Readings averaged per control tick.
-    #[arg(long, default_value_t = 1)]
-    samples: usize,
-    /// Seed of the noise.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Largest jaw opening (mm).
-    #[arg(long, default_value_t = DEFAULT_MAX_WIDTH)]
-    max_width: f64,
-    /// Jaw length (mm): the beams span it.
-    #[arg(long, default_value_t = DEFAULT_JAW_LENGTH)]
-    jaw_length: f64,
+    /// The gripper.
+    #[command(flatten)]
+    jaws: GripperArgs,
     /// Start offset of the gripper centre from the middle of the part (mm), as `DX,DY`.
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     offset: Option<(f64, f64)>,
@@ -120,39 +102,131 @@ pub fn parse_pair(s: &str) -> std::result::Result<(f64, f64), String> {
     Ok((a, b))
 }
 
-/// The gripper settings from the command line (shared with `simulate`).
-#[allow(clippy::too_many_arguments)]
-pub fn gripper_config(
-    beam_spacing: f64,
-    max_width: f64,
-    jaw_length: f64,
-    virtual_beams: bool,
-    noise: f64,
-    hysteresis: Option<f64>,
-    samples: usize,
-    seed: u64,
-) -> Result<GripperConfig> {
-    let cfg = GripperConfig {
-        beam_spacing,
-        max_width,
-        jaw_length,
-        virtual_beams,
-        noise,
-        hysteresis: hysteresis.unwrap_or(2.0 * noise),
-        samples,
-        seed,
-        linear_step: beam_spacing / 20.0,
-        ..GripperConfig::default()
-    };
-    let problems = cfg.problems();
-    if !problems.is_empty() {
-        let msg: Vec<String> = problems
-            .into_iter()
-            .map(|(f, m)| format!("--{}: {m}", f.replace('_', "-")))
-            .collect();
-        return Err(Error::Usage(msg.join("; ")));
+/// The parallel-jaw gripper's settings on the command line, shared by `reactive` and
+/// `simulate` (flattened into both). Geometry flags are optional so that `simulate` can
+/// tell a flag given from a default and check it against the program's header.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct GripperArgs {
+    /// Distance D between beams 1 and 2 on each jaw (mm); D12 = 2D [default: 0.8].
+    #[arg(long)]
+    pub beam_spacing: Option<f64>,
+    /// Distance from a jaw face to its outer beam (mm) [default: 1].
+    #[arg(long)]
+    pub beam_inset: Option<f64>,
+    /// Largest jaw opening (mm) [default: 87].
+    #[arg(long)]
+    pub max_width: Option<f64>,
+    /// Jaw length (mm): the beams span it [default: 80].
+    #[arg(long)]
+    pub jaw_length: Option<f64>,
+    /// Use one emitter/detector pair per jaw with two intensity thresholds.
+    #[arg(long)]
+    pub virtual_beams: bool,
+    /// Standard deviation of the beam sensor noise (mm).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Hysteresis of the beam readings (mm; default twice the noise).
+    #[arg(long)]
+    pub hysteresis: Option<f64>,
+    /// Readings averaged per control tick.
+    #[arg(long, default_value_t = 1)]
+    pub samples: usize,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Relative tolerance within which a flag equals the program header's value.
+const HEADER_MATCH: f64 = 1e-9;
+
+impl GripperArgs {
+    /// The gripper configuration: the flags over the defaults, or — for a program that
+    /// carries its gripper — the header's geometry, with a usage error (exit 2) for every
+    /// flag that contradicts it. Control ticks are D/20 without a header.
+    pub fn config(&self, header: Option<(&GripperHeader, &str)>) -> Result<GripperConfig> {
+        let mut cfg = GripperConfig {
+            noise: self.noise,
+            hysteresis: self.hysteresis.unwrap_or(2.0 * self.noise),
+            samples: self.samples,
+            seed: self.seed,
+            ..GripperConfig::default()
+        };
+        let flags = [
+            ("beam-spacing", self.beam_spacing, "gripper_beam_spacing"),
+            ("beam-inset", self.beam_inset, "gripper_beam_inset"),
+            ("max-width", self.max_width, "gripper_max_width"),
+            ("jaw-length", self.jaw_length, "gripper_jaw_length"),
+        ];
+        match header {
+            Some((h, file)) => {
+                let theirs = [h.beam_spacing, h.beam_inset, h.max_width, h.jaw_length];
+                let mut clash: Vec<String> = Vec::new();
+                for ((flag, given, param), want) in flags.iter().zip(theirs) {
+                    if let Some(v) = given {
+                        let same = (v - want).abs() <= HEADER_MATCH * want.abs().max(1.0);
+                        if !same {
+                            clash.push(format!(
+                                "--{flag} {v} contradicts the program, written for #<{param}> = {want} mm"
+                            ));
+                        }
+                    }
+                }
+                if self.virtual_beams && !h.virtual_beams {
+                    clash.push(
+                        "--virtual-beams contradicts the program, written for #<gripper_virtual_beams> = 0"
+                            .into(),
+                    );
+                }
+                if !clash.is_empty() {
+                    return Err(Error::Usage(format!(
+                        "{file}: {}; leave these flags out (the program carries its gripper) or give its values",
+                        clash.join("; ")
+                    )));
+                }
+                h.apply(&mut cfg);
+            }
+            None => {
+                cfg.beam_spacing = self.beam_spacing.unwrap_or(cfg.beam_spacing);
+                cfg.beam_inset = self.beam_inset.unwrap_or(cfg.beam_inset);
+                cfg.max_width = self.max_width.unwrap_or(cfg.max_width);
+                cfg.jaw_length = self.jaw_length.unwrap_or(cfg.jaw_length);
+                cfg.virtual_beams = self.virtual_beams;
+                cfg.linear_step = cfg.beam_spacing / TICKS_PER_BEAM_SPACING;
+            }
+        }
+        let problems = cfg.problems();
+        if !problems.is_empty() {
+            let msg: Vec<String> = problems
+                .into_iter()
+                .map(|(f, m)| format!("--{}: {m}", f.replace('_', "-")))
+                .collect();
+            return Err(Error::Usage(msg.join("; ")));
+        }
+        Ok(cfg)
     }
-    Ok(cfg)
+}
+
+/// The refusal (exit 1, said plainly) when the gripper cannot grasp the part `mm` (mm).
+pub fn refuse(
+    part: &std::path::Path,
+    mm: &[nalgebra::Vector2<f64>],
+    cfg: &GripperConfig,
+    json: bool,
+) -> Result<Option<Outcome>> {
+    let Some(r) = refusal(mm, cfg) else {
+        return Ok(None);
+    };
+    let reason = format!("{}: cannot grasp: {r}", part.display());
+    if json {
+        super::print_json(&serde_json::json!({
+            "stopped": false,
+            "ending": "refused",
+            "reason": reason,
+        }))?;
+    } else {
+        println!("{reason}");
+    }
+    Ok(Some(Outcome::NoSolution))
 }
 
 /// Runs `clampwise reactive`.
@@ -167,16 +241,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         GripperKind::ParallelJaw => {}
         other => return run_fingers(&args, &part, other),
     }
-    let cfg = gripper_config(
-        args.beam_spacing,
-        args.max_width,
-        args.jaw_length,
-        args.virtual_beams,
-        args.noise,
-        args.hysteresis,
-        args.samples,
-        args.seed,
-    )?;
+    let cfg = args.jaws.config(None)?;
     let mut start = default_start(&part, MM_PER_M, &cfg, args.theta0);
     if let Some((dx, dy)) = args.offset {
         start.x += dx;
@@ -191,6 +256,10 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
         start.w = w;
     }
+    let mm: Vec<_> = part.vertices().iter().map(|v| v * MM_PER_M).collect();
+    if let Some(o) = refuse(&args.part, &mm, &cfg, args.json)? {
+        return Ok(o);
+    }
     let opts = RunOptions {
         direction: if args.direction == Dir::Cw { -1.0 } else { 1.0 },
         ..RunOptions::default()
@@ -198,7 +267,6 @@ pub fn run(args: Args) -> Result<Outcome> {
     let run = simulate_direct(&part, MM_PER_M, cfg.clone(), start, &opts);
 
     // The exact prediction (Thm 5.1.1) from the diameter function.
-    let mm: Vec<_> = part.vertices().iter().map(|v| v * MM_PER_M).collect();
     let d = DiameterFunction::new(&mm)
         .ok_or_else(|| Error::input(&args.part, "", "the part has no area"))?;
     let h = cfg.d12();
@@ -235,6 +303,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         Ending::Stopped => "stopped",
         Ending::NoPart => "no_part",
         Ending::IterationLimit => "iteration_limit",
+        Ending::StepBudget => "step_budget",
     };
     if args.json {
         let v = serde_json::json!({
@@ -292,6 +361,12 @@ pub fn run(args: Args) -> Result<Outcome> {
     } else {
         if !args.json {
             println!("no grasp: {}", ending.replace('_', " "));
+            if run.ending == Ending::StepBudget {
+                println!(
+                    "the simulation passed its step budget of {} control ticks (derived from the part's hull, the jaw opening and the control ticks) and was stopped",
+                    step_budget(&mm, &cfg)
+                );
+            }
         }
         Outcome::NoSolution
     })

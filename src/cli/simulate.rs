@@ -1,13 +1,11 @@
 //! `clampwise simulate`: run a gripper program against a part.
 
-use super::reactive::{gripper_config, parse_pair, pose_json, round9, MM_PER_M};
+use super::reactive::{parse_pair, pose_json, refuse, round9, GripperArgs, MM_PER_M};
 use super::Outcome;
 use clampwise::doc::common::write_atomic;
 use clampwise::gripper::interp::{load_program, run_program};
-use clampwise::gripper::parallel_jaw::{
-    home, Gripper, Pose, DEFAULT_JAW_LENGTH, DEFAULT_MAX_WIDTH,
-};
-use clampwise::gripper::program::IoMap;
+use clampwise::gripper::parallel_jaw::{home, Gripper, Pose};
+use clampwise::gripper::program::{GripperHeader, IoMap};
 use clampwise::part::Polygon;
 use clampwise::{Error, Result};
 use nalgebra::Vector2;
@@ -40,30 +38,10 @@ pub struct Args {
     /// Work position of the part origin (mm), as `X,Y`.
     #[arg(long, value_parser = parse_pair, allow_hyphen_values = true)]
     pick: Option<(f64, f64)>,
-    /// Distance D between beams 1 and 2 on each jaw (mm).
-    #[arg(long, default_value_t = 0.8)]
-    beam_spacing: f64,
-    /// Use one emitter/detector pair per jaw with two intensity thresholds.
-    #[arg(long)]
-    virtual_beams: bool,
-    /// Standard deviation of the beam sensor noise (mm).
-    #[arg(long, default_value_t = 0.0)]
-    noise: f64,
-    /// Hysteresis of the beam readings (mm; default twice the noise).
-    #[arg(long)]
-    hysteresis: Option<f64>,
-    /// Readings averaged per control tick.
-    #[arg(long, default_value_t = 1)]
-    samples: usize,
-    /// Seed of the noise.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Largest jaw opening (mm).
-    #[arg(long, default_value_t = DEFAULT_MAX_WIDTH)]
-    max_width: f64,
-    /// Jaw length (mm): the beams span it.
-    #[arg(long, default_value_t = DEFAULT_JAW_LENGTH)]
-    jaw_length: f64,
+    /// The gripper; a program that carries its gripper (a header of `#<gripper_…>`
+    /// parameters) sets the geometry, and a flag that contradicts it is refused.
+    #[command(flatten)]
+    jaws: GripperArgs,
     /// Controller line of a signal, as `NAME=LINE` (repeatable; the job's `[gripper] io`;
     /// names as in formats/program.md).
     #[arg(long, value_parser = parse_io, value_name = "NAME=LINE")]
@@ -98,16 +76,17 @@ pub fn run(args: Args) -> Result<Outcome> {
     } else {
         part
     };
-    let cfg = gripper_config(
-        args.beam_spacing,
-        args.max_width,
-        args.jaw_length,
-        args.virtual_beams,
-        args.noise,
-        args.hysteresis,
-        args.samples,
-        args.seed,
-    )?;
+    let prog = load_program(&args.program)?;
+    let header = GripperHeader::read(&prog)?;
+    let file = args.program.display().to_string();
+    let cfg = args
+        .jaws
+        .config(header.as_ref().map(|h| (&h.0, file.as_str())))?;
+    let mm_per_unit = header.as_ref().map_or(MM_PER_M, |h| h.0.mm_per_part_unit);
+    let mm: Vec<_> = part.vertices().iter().map(|v| v * mm_per_unit).collect();
+    if let Some(o) = refuse(&args.part, &mm, &cfg, args.json)? {
+        return Ok(o);
+    }
     let overrides: BTreeMap<String, u32> = args.io.iter().cloned().collect();
     let io = IoMap::default()
         .with_overrides(&overrides)
@@ -124,13 +103,12 @@ pub fn run(args: Args) -> Result<Outcome> {
                 .collect();
             Error::Usage(msg.join("; "))
         })?;
-    let prog = load_program(&args.program)?;
     // The part lies at the pick site; the simulator works in work coordinates (as the
     // direct run of `plan` does), and poses are reported relative to the part origin.
     let pick = args.pick.unwrap_or((0.0, 0.0));
     let mut g = Gripper::placed(
         &part,
-        MM_PER_M,
+        mm_per_unit,
         Vector2::new(pick.0, pick.1),
         cfg.clone(),
         home(&cfg),
@@ -179,6 +157,14 @@ pub fn run(args: Args) -> Result<Outcome> {
             "end_z_mm": round9(out.final_z),
             "messages": out.messages,
             "blocks": out.blocks,
+            "over_step_budget": out.over_budget,
+            "gripper": {
+                "beam_spacing_mm": cfg.beam_spacing,
+                "beam_inset_mm": cfg.beam_inset,
+                "jaw_length_mm": cfg.jaw_length,
+                "max_width_mm": cfg.max_width,
+                "from_program_header": header.is_some(),
+            },
         });
         super::print_json(&v)?;
     } else {

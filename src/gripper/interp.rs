@@ -159,6 +159,38 @@ pub struct Program {
     endif_of: HashMap<usize, usize>,
 }
 
+impl Program {
+    /// The file name the program was parsed from (for messages).
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// The constant settings at the top of the program: every `#<name> = NUMBER`
+    /// assignment before the first O-word, as (name, value, line number), in order.
+    pub fn constants(&self) -> Vec<(String, f64, usize)> {
+        let mut out = Vec::new();
+        for line in &self.lines {
+            let Stmt::Block { assigns, .. } = &line.stmt else {
+                break;
+            };
+            for (p, e, _) in assigns {
+                let value = match e {
+                    Expr::Num(v) => Some(*v),
+                    Expr::Neg(a) => match a.as_ref() {
+                        Expr::Num(v) => Some(-*v),
+                        _ => None,
+                    },
+                    _ => None,
+                };
+                if let (Param::Named(n), Some(v)) = (p, value) {
+                    out.push((n.clone(), v, line.no));
+                }
+            }
+        }
+        out
+    }
+}
+
 fn err(file: &str, line: usize, col: usize, msg: impl Into<String>) -> Error {
     Error::input(file, format!("line {line}, column {col}"), msg)
 }
@@ -814,6 +846,9 @@ pub struct ProgramRun {
     pub parameters: Vec<(String, f64)>,
     /// Blocks executed.
     pub blocks: u64,
+    /// The run stopped because the gripper took more control ticks than its step budget
+    /// ([`Gripper::step_budget`]); the message is also the last of `messages`.
+    pub over_budget: bool,
 }
 
 /// Runs a parsed program against a gripper. `pick` is the work position of the part
@@ -843,7 +878,17 @@ pub fn run_program(
     };
     let mut pc = 0usize;
     let mut blocks = 0u64;
+    let mut over_budget = false;
     while pc < prog.lines.len() && !m.ended {
+        if m.g.over_budget() {
+            over_budget = true;
+            let no = prog.lines[pc.saturating_sub(1)].no;
+            m.messages.push(format!(
+                "stopped at line {no}: the simulation passed its step budget of {} control ticks (derived from the part's hull, the jaw opening and the control ticks); the program does not converge on this part",
+                m.g.step_budget()
+            ));
+            break;
+        }
         blocks += 1;
         if blocks > MAX_BLOCKS {
             let l = &prog.lines[pc];
@@ -941,6 +986,7 @@ pub fn run_program(
         final_z: m.z,
         parameters,
         blocks,
+        over_budget,
     })
 }
 

@@ -1,6 +1,8 @@
 //! The reactive gripper: diameter function, Algorithm 1, program writer and simulator.
 
+pub mod clearance;
 pub mod diameter;
+pub mod feasibility;
 pub mod hull;
 pub mod interp;
 pub mod parallel_jaw;

@@ -24,6 +24,7 @@
 //! drives the same primitives, so both runs take the same steps.
 
 use super::diameter::DiameterFunction;
+use super::feasibility::step_budget;
 use crate::part::Polygon;
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
@@ -239,6 +240,7 @@ pub struct Gripper {
     status: Beams,
     rng: ChaCha8Rng,
     ticks: u64,
+    budget: u64,
 }
 
 /// Cuts a polygon (any, as a vertex loop) to the half-plane n·p ≤ k.
@@ -279,12 +281,13 @@ impl Gripper {
         config: GripperConfig,
         start: Pose,
     ) -> Self {
-        let pts = part
+        let pts: Vec<Vector2<f64>> = part
             .vertices()
             .iter()
             .map(|v| v * mm_per_unit + offset)
             .collect();
         let rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let budget = step_budget(&pts, &config);
         let mut g = Gripper {
             part: pts,
             config,
@@ -292,6 +295,7 @@ impl Gripper {
             status: Beams::default(),
             rng,
             ticks: 0,
+            budget,
         };
         g.status = g.read(Beams::default());
         g
@@ -320,6 +324,22 @@ impl Gripper {
     /// Control ticks (beam readings) so far.
     pub fn ticks(&self) -> u64 {
         self.ticks
+    }
+
+    /// The step budget: control ticks this simulation may take (by default
+    /// [`step_budget`] of the part and the settings). Past it every motion stops at once.
+    pub fn step_budget(&self) -> u64 {
+        self.budget
+    }
+
+    /// Replaces the step budget.
+    pub fn set_step_budget(&mut self, ticks: u64) {
+        self.budget = ticks;
+    }
+
+    /// True when the simulation has taken more control ticks than its step budget.
+    pub fn over_budget(&self) -> bool {
+        self.ticks > self.budget
     }
 
     /// Extent of the part along u from the centre, within the jaws' strip: (min, max), or
@@ -460,6 +480,9 @@ impl Gripper {
             if self.tick() != s0 {
                 return true;
             }
+            if self.over_budget() {
+                return false;
+            }
         }
         false
     }
@@ -477,6 +500,9 @@ impl Gripper {
             self.pose.w = w;
             if self.tick() != s0 {
                 return true;
+            }
+            if self.over_budget() {
+                return false;
             }
         }
     }
@@ -525,6 +551,9 @@ pub enum Ending {
     NoPart,
     /// The iteration limit was reached.
     IterationLimit,
+    /// The simulation took more control ticks than its step budget
+    /// ([`Gripper::step_budget`]).
+    StepBudget,
 }
 
 /// One line of the transition log (§6.1.2): the pose when a new state was read.
@@ -637,6 +666,10 @@ pub fn run_algorithm1(g: &mut Gripper, opts: &RunOptions) -> Run {
     let mut ending = Ending::IterationLimit;
     let mut iterations = 0;
     while iterations < opts.max_iterations {
+        if g.over_budget() {
+            ending = Ending::StepBudget;
+            break;
+        }
         iterations += 1;
         let state = g.status().state();
         if prev_state != Some(state) {
@@ -664,7 +697,11 @@ pub fn run_algorithm1(g: &mut Gripper, opts: &RunOptions) -> Run {
                 last_sense = 0;
                 let w0 = g.pose().w;
                 if !g.close_until_change() || g.pose().w >= w0 {
-                    ending = Ending::NoPart;
+                    ending = if g.over_budget() {
+                        Ending::StepBudget
+                    } else {
+                        Ending::NoPart
+                    };
                     break;
                 }
             }

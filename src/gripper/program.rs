@@ -164,6 +164,170 @@ impl IoMap {
     }
 }
 
+/// The gripper a program was written for, carried in its settings as named parameters
+/// (`#<gripper_beam_spacing>` …, see `formats/program.md`): `clampwise simulate` reads it
+/// and refuses flags that contradict it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GripperHeader {
+    /// D, the distance between beams 1 and 2 on each jaw (mm).
+    pub beam_spacing: f64,
+    /// Distance from a jaw face to its outer beam (mm).
+    pub beam_inset: f64,
+    /// Jaw length (mm).
+    pub jaw_length: f64,
+    /// Largest jaw opening (mm).
+    pub max_width: f64,
+    /// Smallest jaw opening (mm).
+    pub min_width: f64,
+    /// Virtual beams (one emitter/detector pair per jaw).
+    pub virtual_beams: bool,
+    /// Motion per control tick of a translation or a close (mm).
+    pub linear_step: f64,
+    /// Rotation per control tick (degrees).
+    pub angular_step: f64,
+    /// Millimetres per unit of the part coordinates the program was computed from.
+    pub mm_per_part_unit: f64,
+}
+
+/// Parameter names of the [`GripperHeader`], in the order written, with their comments.
+pub const HEADER_PARAMETERS: [(&str, &str); 9] = [
+    (
+        "gripper_beam_spacing",
+        "D: beam 1 to beam 2 on each jaw, mm",
+    ),
+    ("gripper_beam_inset", "jaw face to outer beam, mm"),
+    ("gripper_jaw_length", "mm, the beams span it"),
+    ("gripper_max_width", "largest jaw opening, mm"),
+    ("gripper_min_width", "smallest jaw opening, mm"),
+    (
+        "gripper_virtual_beams",
+        "1: one emitter/detector pair per jaw",
+    ),
+    (
+        "gripper_linear_step",
+        "control tick of a translation or a close, mm",
+    ),
+    (
+        "gripper_angular_step",
+        "control tick of a rotation, degrees",
+    ),
+    ("part_mm_per_unit", "mm per unit of the part coordinates"),
+];
+
+impl GripperHeader {
+    /// The header of a program written for `config` and a part in units of `mm_per_unit` mm.
+    pub fn of(config: &GripperConfig, mm_per_unit: f64) -> Self {
+        GripperHeader {
+            beam_spacing: config.beam_spacing,
+            beam_inset: config.beam_inset,
+            jaw_length: config.jaw_length,
+            max_width: config.max_width,
+            min_width: config.min_width,
+            virtual_beams: config.virtual_beams,
+            linear_step: config.linear_step,
+            angular_step: config.angular_step,
+            mm_per_part_unit: mm_per_unit,
+        }
+    }
+
+    fn values(&self) -> [f64; 9] {
+        [
+            self.beam_spacing,
+            self.beam_inset,
+            self.jaw_length,
+            self.max_width,
+            self.min_width,
+            if self.virtual_beams { 1.0 } else { 0.0 },
+            self.linear_step,
+            self.angular_step,
+            self.mm_per_part_unit,
+        ]
+    }
+
+    /// The header's lines of NGC (named-parameter assignments with comments).
+    pub fn ngc(&self) -> String {
+        let mut s = String::new();
+        for ((name, what), v) in HEADER_PARAMETERS.iter().zip(self.values()) {
+            let _ = writeln!(s, "#<{name}> = {}  ({what})", num(v));
+        }
+        s
+    }
+
+    /// Applies the header to `config` (its geometry and control ticks; noise, samples,
+    /// hysteresis and seed are the simulation's, not the program's).
+    pub fn apply(&self, config: &mut GripperConfig) {
+        config.beam_spacing = self.beam_spacing;
+        config.beam_inset = self.beam_inset;
+        config.jaw_length = self.jaw_length;
+        config.max_width = self.max_width;
+        config.min_width = self.min_width;
+        config.virtual_beams = self.virtual_beams;
+        config.linear_step = self.linear_step;
+        config.angular_step = self.angular_step;
+    }
+
+    /// Reads the header from a parsed program: `None` when it has none (a program written
+    /// by hand or by an older clampwise); an error naming the file and line when it has
+    /// part of one or a value out of range.
+    pub fn read(program: &super::interp::Program) -> Result<Option<(GripperHeader, usize)>> {
+        let constants = program.constants();
+        let find = |name: &str| constants.iter().find(|c| c.0 == name);
+        let found: Vec<Option<&(String, f64, usize)>> =
+            HEADER_PARAMETERS.iter().map(|(n, _)| find(n)).collect();
+        if found.iter().all(Option::is_none) {
+            return Ok(None);
+        }
+        let missing: Vec<&str> = HEADER_PARAMETERS
+            .iter()
+            .zip(&found)
+            .filter(|(_, f)| f.is_none())
+            .map(|((n, _), _)| *n)
+            .collect();
+        let first_line = found.iter().flatten().map(|c| c.2).min().unwrap_or(1);
+        if !missing.is_empty() {
+            return Err(Error::input(
+                program.file(),
+                format!("line {first_line}"),
+                format!(
+                    "the gripper header is incomplete: #<{}> not set",
+                    missing.join(">, #<")
+                ),
+            )
+            .with_hint("set every header parameter at the top of the program, or none"));
+        }
+        let v: Vec<f64> = found.iter().flatten().map(|c| c.1).collect();
+        let h = GripperHeader {
+            beam_spacing: v[0],
+            beam_inset: v[1],
+            jaw_length: v[2],
+            max_width: v[3],
+            min_width: v[4],
+            virtual_beams: v[5] != 0.0,
+            linear_step: v[6],
+            angular_step: v[7],
+            mm_per_part_unit: v[8],
+        };
+        let mut cfg = GripperConfig::default();
+        h.apply(&mut cfg);
+        let mut bad: Vec<String> = cfg
+            .problems()
+            .into_iter()
+            .map(|(f, m)| format!("#<gripper_{f}>: {m}"))
+            .collect();
+        if !(h.mm_per_part_unit.is_finite() && h.mm_per_part_unit > 0.0) {
+            bad.push("#<part_mm_per_unit>: must be a positive number".into());
+        }
+        if !bad.is_empty() {
+            return Err(Error::input(
+                program.file(),
+                format!("line {first_line}"),
+                format!("the gripper header is invalid: {}", bad.join("; ")),
+            ));
+        }
+        Ok(Some((h, first_line)))
+    }
+}
+
 /// Where the part waits to be picked: its frame's origin in work coordinates (mm), axes
 /// parallel to the work axes.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -385,6 +549,9 @@ pub fn write_program(
     l!("#<iter> = 0");
     l!("#<done> = 0  (0 running, 1 stopped in state 8, 2 no part, 3 iteration limit, 4 beam changed while lowering)");
     l!("");
+    l!("(--- the gripper this program was written for: clampwise simulate reads these ---)");
+    let _ = write!(w, "{}", GripperHeader::of(config, mm_per_unit).ngc());
+    l!("");
     l!("(--- approach: above the start pose, open the jaws, lower them around the part ---)");
     l!("G0 Z#<safe_z>");
     l!(
@@ -399,6 +566,11 @@ pub fn write_program(
         num(start.w)
     );
     l!("M64 P{}  (open the jaws to it)", io.open);
+    l!(
+        "M66 P{} L3 Q{}  (wait for the controller)",
+        io.changed,
+        num(settings.wait_timeout)
+    );
     l!("M65 P{}", io.open);
     l!("G38.3 Z#<grip_z> F#<feed_z>  (lower; stops if a beam changes)");
     l!("o10 if [#5070 EQ 1]");
@@ -472,7 +644,7 @@ pub fn write_program(
     l!("    #<w0> = #5399");
     l!("    M64 P{}", io.close_until_change);
     l!(
-        "    M66 P{} L1 Q{}  (wait for the change)",
+        "    M66 P{} L3 Q{}  (wait for the change)",
         io.changed,
         num(settings.wait_timeout)
     );
@@ -520,6 +692,11 @@ pub fn write_program(
         io.width_out
     );
     l!("      M64 P{}", io.open);
+    l!(
+        "      M66 P{} L3 Q{}",
+        io.changed,
+        num(settings.wait_timeout)
+    );
     l!("      M65 P{}", io.open);
     l!("      G0 X#<bx> Y#<by> C#<bc>  (back-up: pose before the previous rotation)");
     l!("    o150 else");
@@ -537,7 +714,7 @@ pub fn write_program(
     l!("  (--- grasp: close the jaws on the part and lift it ---)");
     l!("  M64 P{}  (close the jaws)", io.close);
     l!(
-        "  M66 P{} L1 Q{}  (wait for the controller)",
+        "  M66 P{} L3 Q{}  (wait for the controller)",
         io.changed,
         num(settings.wait_timeout)
     );
@@ -576,6 +753,11 @@ pub fn write_program(
         );
         l!("  M68 E{} Q{}", io.width_out, num(start.w));
         l!("  M64 P{}  (open the jaws: release the part)", io.open);
+        l!(
+            "  M66 P{} L3 Q{}  (wait for the controller)",
+            io.changed,
+            num(settings.wait_timeout)
+        );
         l!("  M65 P{}", io.open);
         l!("  G0 Z#<safe_z>  (retract)");
     } else {

@@ -8,6 +8,8 @@ mod doc;
 mod fixture;
 mod grasp;
 mod gripper;
+mod gripper_limits;
+mod linuxcnc;
 mod measure;
 mod part;
 mod plan;

@@ -1,0 +1,119 @@
+#!/usr/bin/python3
+"""Test UI for LinuxCNC ([DISPLAY] DISPLAY): runs the jobs of $CLAMPWISE_CNC_JOBS.
+
+With linuxcnc.command() and linuxcnc.stat(): takes the machine out of E-stop, turns it on,
+homes every joint, then for each job selects its part in the `beams` component (halcmd
+setp beams.job N, waits for beams.loaded), opens and runs its program, waits until the
+interpreter is idle, and records the final position (X Y Z C, work = machine coordinates:
+no offsets), the last probe result, the program's transition log and any operator errors.
+The results go to $CLAMPWISE_CNC_RESULTS as JSON and a line per job to stdout. When it
+returns, `linuxcnc` shuts the machine down.
+"""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import linuxcnc
+
+JOB_TIMEOUT = float(os.environ.get("CLAMPWISE_CNC_JOB_TIMEOUT", "60"))
+
+
+def wait(what, cond, timeout, s):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        s.poll()
+        if cond():
+            return True
+        time.sleep(0.01)
+    raise RuntimeError("timed out waiting for " + what)
+
+
+def halcmd(*args):
+    return subprocess.run(["halcmd"] + list(args), capture_output=True, text=True, check=True).stdout.strip()
+
+
+def errors(e):
+    out = []
+    while True:
+        m = e.poll()
+        if not m:
+            return out
+        out.append(m[1])
+
+
+def main():
+    jobs = json.load(open(os.environ["CLAMPWISE_CNC_JOBS"]))["jobs"]
+    results_path = os.environ["CLAMPWISE_CNC_RESULTS"]
+    s = linuxcnc.stat()
+    c = linuxcnc.command()
+    e = linuxcnc.error_channel()
+    t0 = time.time()
+    while True:
+        try:
+            s.poll()
+            break
+        except linuxcnc.error:
+            if time.time() - t0 > 30:
+                raise
+            time.sleep(0.1)
+    c.state(linuxcnc.STATE_ESTOP_RESET)
+    c.state(linuxcnc.STATE_ON)
+    wait("machine on", lambda: s.task_state == linuxcnc.STATE_ON, 10, s)
+    c.mode(linuxcnc.MODE_MANUAL)
+    c.wait_complete()
+    c.home(-1)
+    wait("homing", lambda: all(s.homed[j] for j in range(s.joints)), 20, s)
+    c.mode(linuxcnc.MODE_AUTO)
+    c.wait_complete()
+    errors(e)
+    results = []
+    for k, job in enumerate(jobs):
+        halcmd("setp", "beams.job", str(k))
+        wait("beams.loaded", lambda: halcmd("getp", "beams.loaded") == str(k), 10, s)
+        log = job.get("log_file")
+        if log and os.path.exists(log):
+            os.remove(log)
+        start = time.time()
+        c.program_open(os.path.abspath(job["program"]))
+        c.wait_complete()
+        c.auto(linuxcnc.AUTO_RUN, 0)
+        ok = True
+        try:
+            wait("the program to start", lambda: s.interp_state != linuxcnc.INTERP_IDLE or time.time() - start > 1.0, 5, s)
+            wait("the program to end", lambda: s.interp_state == linuxcnc.INTERP_IDLE, JOB_TIMEOUT, s)
+        except RuntimeError as why:
+            ok = False
+            c.abort()
+            c.wait_complete()
+            errs = [str(why)]
+        else:
+            errs = []
+        s.poll()
+        errs += errors(e)
+        p = s.actual_position
+        lines = open(log).read().splitlines() if log and os.path.exists(log) else []
+        r = {
+            "job": k,
+            "ok": ok,
+            "final": [p[0], p[1], p[2], p[5]],
+            "probe_tripped": bool(s.probe_tripped),
+            "probed": [s.probed_position[i] for i in (0, 1, 2, 5)],
+            "log": lines,
+            "errors": errs,
+            "seconds": time.time() - start,
+        }
+        results.append(r)
+        print("job %d: %s final X%.6f Y%.6f Z%.6f C%.6f, %d log lines, %.2f s%s" % (
+            k, "done" if ok else "FAILED", p[0], p[1], p[2], p[5], len(lines), r["seconds"],
+            "; errors: " + " | ".join(errs) if errs else ""), flush=True)
+    json.dump({"jobs": results}, open(results_path + ".tmp", "w"), indent=1)
+    os.replace(results_path + ".tmp", results_path)
+    c.state(linuxcnc.STATE_OFF)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
