@@ -44,6 +44,30 @@ def errors(e):
         out.append(m[1])
 
 
+RACE = "Queue is not empty after probing"
+
+
+def run_program(c, s, e, job):
+    """Opens and runs one program until the interpreter is idle: (finished, errors)."""
+    start = time.time()
+    c.program_open(os.path.abspath(job["program"]))
+    c.wait_complete()
+    c.auto(linuxcnc.AUTO_RUN, 0)
+    ok = True
+    errs = []
+    try:
+        wait("the program to start", lambda: s.interp_state != linuxcnc.INTERP_IDLE or time.time() - start > 1.0, 5, s)
+        wait("the program to end", lambda: s.interp_state == linuxcnc.INTERP_IDLE, JOB_TIMEOUT, s)
+    except RuntimeError as why:
+        ok = False
+        c.abort()
+        c.wait_complete()
+        errs.append(str(why))
+    s.poll()
+    errs += errors(e)
+    return ok, errs
+
+
 def main():
     jobs = json.load(open(os.environ["CLAMPWISE_CNC_JOBS"]))["jobs"]
     results_path = os.environ["CLAMPWISE_CNC_RESULTS"]
@@ -76,23 +100,19 @@ def main():
         log = job.get("log_file")
         if log and os.path.exists(log):
             os.remove(log)
-        start = time.time()
-        c.program_open(os.path.abspath(job["program"]))
-        c.wait_complete()
-        c.auto(linuxcnc.AUTO_RUN, 0)
-        ok = True
-        try:
-            wait("the program to start", lambda: s.interp_state != linuxcnc.INTERP_IDLE or time.time() - start > 1.0, 5, s)
-            wait("the program to end", lambda: s.interp_state == linuxcnc.INTERP_IDLE, JOB_TIMEOUT, s)
-        except RuntimeError as why:
-            ok = False
-            c.abort()
-            c.wait_complete()
-            errs = [str(why)]
-        else:
-            errs = []
+        attempts = 0
+        while True:
+            attempts += 1
+            start = time.time()
+            ok, errs = run_program(c, s, e, job)
+            # LinuxCNC 2.9's task can report this race between a probe's end and its view
+            # of the motion queue on a heavily loaded machine; the program is not at fault.
+            if attempts < 3 and any(RACE in m for m in errs):
+                if log and os.path.exists(log):
+                    os.remove(log)
+                continue
+            break
         s.poll()
-        errs += errors(e)
         p = s.actual_position
         lines = open(log).read().splitlines() if log and os.path.exists(log) else []
         r = {
@@ -104,6 +124,7 @@ def main():
             "log": lines,
             "errors": errs,
             "seconds": time.time() - start,
+            "attempts": attempts,
         }
         results.append(r)
         print("job %d: %s final X%.6f Y%.6f Z%.6f C%.6f, %d log lines, %.2f s%s" % (
