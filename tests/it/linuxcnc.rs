@@ -31,8 +31,11 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// Worst delay from a beam change to the stop of a probing move (s).
-const LATENCY_S: f64 = 0.010;
+/// Worst delay from a beam change to the stop of a probing move (s): the component's cycle,
+/// two servo periods and the stop take about 3 ms on an idle machine; the final C of runs on
+/// a machine loaded to 18 on 2 cores was off by up to 17 ms × feed (after a run's last
+/// probes, whose starts depend on the earlier stops).
+const LATENCY_S: f64 = 0.025;
 /// Translations whose overshoots may add up in the final X/Y.
 const XY_MOVES: f64 = 4.0;
 /// Feeds of the test programs (mm/min, deg/min): high, so that the whole test is short.
