@@ -50,9 +50,8 @@
 
 use std::time::Instant;
 
-use clampwise::synth::cover::faces::{
-    box_mesh, contact_candidates, l_bracket_mesh, mesh_frame, sample_boundary,
-};
+use clampwise::part::primitive::cuboid;
+use clampwise::synth::cover::faces::{contact_candidates, l_bracket_mesh, sample_boundary};
 use clampwise::synth::cover::oracle::recheck_quality;
 use clampwise::synth::cover::{
     self, greedy_cover, Candidates, CoverMeasure, CoverOptions, ExpandingOracle, Gauge,
@@ -69,7 +68,7 @@ fn friction() -> FrictionOptions {
 
 fn one_body(n: usize, seed: u64) -> Candidates {
     let mesh = l_bracket_mesh();
-    let frame = mesh_frame(&mesh);
+    let frame = BodyFrame::of_mesh(&mesh);
     let pts: Vec<_> = sample_boundary(&mesh, n, seed)
         .into_iter()
         .map(|p| (0, p))
@@ -85,8 +84,8 @@ fn one_body(n: usize, seed: u64) -> Candidates {
 
 fn two_bodies(n: usize, seed: u64) -> Candidates {
     let a = l_bracket_mesh();
-    let b = box_mesh(Vector3::new(1.5, 1.0, 0.5));
-    let frames: [BodyFrame; 2] = [mesh_frame(&a), mesh_frame(&b)];
+    let b = cuboid(Vector3::new(3.0, 2.0, 1.0));
+    let frames: [BodyFrame; 2] = [BodyFrame::of_mesh(&a), BodyFrame::of_mesh(&b)];
     let mut pts: Vec<_> = sample_boundary(&a, n / 2, seed)
         .into_iter()
         .map(|p| (0, p))

@@ -21,7 +21,6 @@ use clampwise::fixture::candidates::{generate, CandidateOptions};
 use clampwise::fixture::interference::{conflicts, filter, PartSet};
 use clampwise::fixture::placement::{contact_placements, grid_placements, PlacementOptions};
 use clampwise::fixture::resting::resting_faces;
-use clampwise::fixture::section::cross_section;
 use clampwise::fixture::{Kit, Lattice};
 use clampwise::part::primitive::{cuboid, cylinder, Tessellation};
 use clampwise::part::TriMesh;
@@ -53,7 +52,7 @@ fn run(name: &str, mesh: &TriMesh, kit: &Kit, lattice: &Lattice) {
     let rested = mesh.transformed(&rest.pose);
     let (lo, hi) = rested.bounding_box().expect("mesh");
     let _ = lo;
-    let section = cross_section(&rested, 0.5 * (0.001 + hi.z.min(0.02)));
+    let section = rested.section(0.5 * (0.001 + hi.z.min(0.02)));
     let contact = contact_placements(lattice, rest, &section, 0.008, &opts);
     let t_place = ms(t);
     let placements: Vec<_> = contact.iter().chain(grid.iter()).take(40).collect();

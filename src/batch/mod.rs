@@ -17,8 +17,8 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
+use crate::doc::common::sha256_file;
 use crate::doc::job::JobDoc;
 use crate::error::Problem;
 use crate::fixture::plan::{plan, PlanOptions};
@@ -184,15 +184,6 @@ pub struct Stamp {
     pub outputs: Vec<String>,
     /// The summary row.
     pub row: JobRow,
-}
-
-/// Lower-case hex SHA-256 of a file's bytes.
-pub fn sha256_file(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    Ok(Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
 }
 
 /// True when the stamp in `dir` says the job of `input` is done and still current: same

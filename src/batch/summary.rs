@@ -181,7 +181,7 @@ impl ShardInfo {
             index: shard.index,
             count: shard.count,
             inputs: inputs.len(),
-            inputs_sha256: h.finalize().iter().map(|b| format!("{b:02x}")).collect(),
+            inputs_sha256: crate::doc::common::sha256_hex(&h.finalize()),
         }
     }
 

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use super::Outcome;
-use clampwise::part::{self, LoadOptions, Units};
+use clampwise::part::{self, LengthUnit, LoadOptions};
 use clampwise::{Error, Result};
 
 /// Arguments of `clampwise inspect`.
@@ -20,7 +20,7 @@ pub struct Args {
     package_paths: Vec<(String, PathBuf)>,
     /// Unit of bare STL/OBJ/profile coordinates (default: the file's own, else mm).
     #[arg(long, value_name = "mm|m|in")]
-    units: Option<Units>,
+    units: Option<LengthUnit>,
     /// Load meshes that are not watertight (with a warning) instead of failing.
     #[arg(long)]
     allow_open: bool,
@@ -71,7 +71,7 @@ struct InspectOut {
     file: String,
     kind: &'static str,
     units: &'static str,
-    input_units: Units,
+    input_units: LengthUnit,
     input_units_defaulted: bool,
     tessellation: part::Tessellation,
     bodies: Vec<BodyOut>,

@@ -152,25 +152,8 @@ impl LoadedPart {
     pub(crate) fn frames(&self) -> Vec<clampwise::wrench::BodyFrame> {
         use clampwise::wrench::BodyFrame;
         match self {
-            LoadedPart::Bodies(bs) => bs
-                .iter()
-                .map(|b| BodyFrame {
-                    torque_reference: b.center_of_mass,
-                    characteristic_length: b.characteristic_length,
-                })
-                .collect(),
-            LoadedPart::Profile(poly) => {
-                let c = poly.centroid();
-                let l = poly
-                    .vertices()
-                    .iter()
-                    .map(|v| (v - c).norm())
-                    .fold(0.0, f64::max);
-                vec![BodyFrame {
-                    torque_reference: nalgebra::Point3::new(c.x, c.y, 0.0),
-                    characteristic_length: if l > 0.0 { l } else { 1.0 },
-                }]
-            }
+            LoadedPart::Bodies(bs) => bs.iter().map(BodyFrame::of_body).collect(),
+            LoadedPart::Profile(poly) => vec![BodyFrame::of_polygon(poly)],
         }
     }
 }

@@ -311,6 +311,22 @@ pub fn to_json_pretty<T: Serialize>(value: &T) -> Result<String> {
     Ok(s)
 }
 
+/// Lower-case hex of a SHA-256 digest.
+pub fn sha256_hex(digest: &[u8]) -> String {
+    let mut s = String::with_capacity(2 * digest.len());
+    for b in digest {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+/// Lower-case hex SHA-256 of a file's bytes (how every input and output is hashed).
+pub fn sha256_file(path: &Path) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    Ok(sha256_hex(&Sha256::digest(&bytes)))
+}
+
 /// Reads a file to a string, naming it in the error.
 pub fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| Error::io(path, e))

@@ -268,7 +268,7 @@ impl MeasureName {
 }
 
 fn default_units() -> LengthUnit {
-    LengthUnit::Mm
+    LengthUnit::Millimetre
 }
 fn default_true() -> bool {
     true
@@ -1246,7 +1246,7 @@ source = "a.stl"
                 .all(|p| p.place == "kit" || p.place == "parts[0].source"),
             "{problems:?}"
         );
-        assert_eq!(doc.mechanics.units, LengthUnit::Mm);
+        assert_eq!(doc.mechanics.units, LengthUnit::Millimetre);
         assert_eq!(doc.goal.quality(), DEFAULT_QUALITY);
         assert_eq!(doc.space(), Space::Spatial);
         assert_eq!(doc.problems(None), vec![]);

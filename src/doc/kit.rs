@@ -79,28 +79,7 @@ pub struct KitDoc {
     pub elements: Vec<ElementSpec>,
 }
 
-/// A unit of length.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum LengthUnit {
-    /// Millimetres.
-    Mm,
-    /// Metres.
-    M,
-    /// Inches (25.4 mm).
-    In,
-}
-
-impl LengthUnit {
-    /// Metres per unit.
-    pub fn metres(self) -> f64 {
-        match self {
-            LengthUnit::Mm => 1e-3,
-            LengthUnit::M => 1.0,
-            LengthUnit::In => 0.0254,
-        }
-    }
-}
+pub use crate::part::LengthUnit;
 
 /// One source of numbers (catalogue, standard, vendor page).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]

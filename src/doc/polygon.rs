@@ -40,7 +40,7 @@ impl PolygonDoc {
     pub fn new(vertices: Vec<[f64; 2]>) -> Self {
         PolygonDoc {
             format: POLYGON_FORMAT.into(),
-            units: Some(LengthUnit::M),
+            units: Some(LengthUnit::Metre),
             vertices,
         }
     }
@@ -76,7 +76,7 @@ impl PolygonDoc {
 
     /// The unit of the coordinates (default `mm`).
     pub fn units(&self) -> LengthUnit {
-        self.units.unwrap_or(LengthUnit::Mm)
+        self.units.unwrap_or(LengthUnit::Millimetre)
     }
 
     /// Vertices in metres.

@@ -12,7 +12,7 @@
 //! Angles are radians here, in [0, 2π); d has period π but we keep the full circle since
 //! the gripper's orientation (which jaw is which) has period 2π.
 
-use super::hull::convex_hull;
+use crate::part::hull::convex_hull;
 use nalgebra::Vector2;
 use std::f64::consts::{PI, TAU};
 

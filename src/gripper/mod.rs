@@ -1,7 +1,6 @@
 //! The reactive gripper: diameter function, Algorithm 1, program writer and simulator.
 
 pub mod diameter;
-pub mod hull;
 pub mod interp;
 pub mod parallel_jaw;
 pub mod program;

@@ -8,7 +8,7 @@
 //! the adjacent edges: following the boundary is *rolling* about the vertex (α changes,
 //! the point stays) or *sliding* along an edge (α is the edge's normal, the point moves).
 
-use super::hull::convex_hull;
+use crate::part::hull::convex_hull;
 use nalgebra::Vector2;
 use serde::Serialize;
 use std::f64::consts::{PI, TAU};

@@ -16,9 +16,10 @@ use std::path::Path;
 
 use nalgebra::Vector2;
 
-use super::load::{LoadOptions, Units, DEFAULT_MESH_UNITS};
+use super::load::{LoadOptions, DEFAULT_MESH_UNITS};
 use super::polygon::signed_area;
 use super::profile::{polygon_from, Profile};
+use super::units::LengthUnit;
 use crate::{Error, Result};
 
 /// Largest angle (radians) between consecutive points when an arc segment is flattened.
@@ -287,9 +288,9 @@ pub(crate) fn read_dxf_profile(path: &Path, options: &LoadOptions) -> Result<Pro
     let mut warnings = Vec::new();
     let units = match (options.units, insunits(path, &pairs)?) {
         (Some(u), _) => u,
-        (None, Some((1, _))) => Units::Inch,
-        (None, Some((4, _))) => Units::Millimetre,
-        (None, Some((6, _))) => Units::Metre,
+        (None, Some((1, _))) => LengthUnit::Inch,
+        (None, Some((4, _))) => LengthUnit::Millimetre,
+        (None, Some((6, _))) => LengthUnit::Metre,
         (None, None) | (None, Some((0, _))) => {
             warnings.push(format!(
                 "the DXF declares no unit ($INSUNITS): coordinates read as {DEFAULT_MESH_UNITS}"
@@ -348,7 +349,7 @@ pub(crate) fn read_dxf_profile(path: &Path, options: &LoadOptions) -> Result<Pro
     }
     let (pl, pts) = &closed[0];
     let place = format!("{} at line {}", pl.kind, pl.line);
-    let polygon = polygon_from(path, &place, pts, units.to_metres(), &mut warnings)?;
+    let polygon = polygon_from(path, &place, pts, units.metres(), &mut warnings)?;
     Ok(Profile {
         polygon,
         units,
@@ -397,7 +398,7 @@ mod tests {
             Some(4),
         );
         let p = read(&t).unwrap();
-        assert_eq!(p.units, Units::Millimetre);
+        assert_eq!(p.units, LengthUnit::Millimetre);
         assert!((p.polygon.area() - 0.005).abs() < 1e-15);
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
     }
@@ -406,7 +407,7 @@ mod tests {
     fn polyline_vertex_seqend_in_inches() {
         let body = "0\nPOLYLINE\n8\n0\n66\n1\n70\n1\n0\nVERTEX\n10\n0\n20\n0\n0\nVERTEX\n10\n2\n20\n0\n0\nVERTEX\n10\n2\n20\n1\n0\nSEQEND\n";
         let p = read(&dxf(body, Some(1))).unwrap();
-        assert_eq!(p.units, Units::Inch);
+        assert_eq!(p.units, LengthUnit::Inch);
         assert!((p.polygon.area() - 0.0254 * 0.0254).abs() < 1e-15);
     }
 

@@ -11,9 +11,7 @@
 //! loads with `watertight = false` and a warning, because its volume and centre of mass are
 //! unreliable).
 
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 use nalgebra::Isometry3;
 
@@ -23,59 +21,8 @@ use super::mesh::TriMesh;
 use super::meshio;
 use super::primitive::Tessellation;
 use super::resolve::SearchEnv;
+use super::units::LengthUnit;
 use crate::{Error, Result};
-
-/// A length unit of an input file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-pub enum Units {
-    /// Millimetres.
-    #[serde(rename = "mm")]
-    Millimetre,
-    /// Metres.
-    #[serde(rename = "m")]
-    Metre,
-    /// Inches.
-    #[serde(rename = "in")]
-    Inch,
-}
-
-impl Units {
-    /// Metres per unit.
-    pub fn to_metres(self) -> f64 {
-        match self {
-            Units::Millimetre => 1e-3,
-            Units::Metre => 1.0,
-            Units::Inch => 0.0254,
-        }
-    }
-
-    /// The short name: `mm`, `m` or `in`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Units::Millimetre => "mm",
-            Units::Metre => "m",
-            Units::Inch => "in",
-        }
-    }
-}
-
-impl fmt::Display for Units {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Units {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "mm" => Ok(Units::Millimetre),
-            "m" => Ok(Units::Metre),
-            "in" => Ok(Units::Inch),
-            other => Err(format!("unknown unit `{other}`: use mm, m or in")),
-        }
-    }
-}
 
 /// How to load a part file.
 #[derive(Debug, Clone, Default)]
@@ -84,7 +31,7 @@ pub struct LoadOptions {
     pub package_paths: Vec<(String, PathBuf)>,
     /// The unit of bare STL/OBJ/profile coordinates; `None` means the file's own declaration
     /// or, when it has none, millimetres. URDF is always metres.
-    pub units: Option<Units>,
+    pub units: Option<LengthUnit>,
     /// Resolution of tessellated primitives.
     pub tessellation: Tessellation,
     /// Accept meshes that are not watertight (with a warning) instead of failing.
@@ -94,7 +41,7 @@ pub struct LoadOptions {
 }
 
 /// The default unit of bare mesh files (STL, OBJ) and of profiles that declare none.
-pub const DEFAULT_MESH_UNITS: Units = Units::Millimetre;
+pub const DEFAULT_MESH_UNITS: LengthUnit = LengthUnit::Millimetre;
 
 /// What was loaded and how.
 #[derive(Debug, Clone)]
@@ -102,7 +49,7 @@ pub struct Loaded {
     /// The bodies.
     pub assembly: Assembly,
     /// The unit of the input's coordinates (converted to metres).
-    pub input_units: Units,
+    pub input_units: LengthUnit,
     /// Was `input_units` a default rather than declared or given?
     pub units_defaulted: bool,
     /// Tessellation of primitives.
@@ -188,7 +135,7 @@ pub(crate) const OPEN_HINT: &str = "repair the mesh (close its holes) in CAD, or
 fn load_mesh_file(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     let units = options.units.unwrap_or(DEFAULT_MESH_UNITS);
     let raw = read_mesh_file(path)?;
-    let s = units.to_metres();
+    let s = units.metres();
     let scaled = TriMesh {
         vertices: raw.vertices.iter().map(|p| p * s).collect(),
         triangles: raw.triangles,
@@ -262,8 +209,8 @@ mod tests {
 
     #[test]
     fn units_parse_and_convert() {
-        assert_eq!("in".parse::<Units>().unwrap().to_metres(), 0.0254);
-        assert_eq!("mm".parse::<Units>().unwrap(), Units::Millimetre);
-        assert!("ft".parse::<Units>().is_err());
+        assert_eq!("in".parse::<LengthUnit>().unwrap().metres(), 0.0254);
+        assert_eq!("mm".parse::<LengthUnit>().unwrap(), LengthUnit::Millimetre);
+        assert!("ft".parse::<LengthUnit>().is_err());
     }
 }

@@ -3,6 +3,7 @@
 pub mod body;
 pub mod check;
 pub mod dxf;
+pub mod hull;
 pub mod load;
 pub mod mesh;
 pub mod meshio;
@@ -11,12 +12,14 @@ pub mod primitive;
 pub mod profile;
 pub mod resolve;
 pub mod section;
+pub mod units;
 pub mod urdf;
 
 pub use body::{Assembly, Body, GeometrySource};
-pub use load::{load, load_with_info, LoadOptions, Loaded, Units};
+pub use load::{load, load_with_info, LoadOptions, Loaded};
 pub use mesh::{MassProperties, TriMesh};
 pub use polygon::{Polygon, PolygonError};
 pub use primitive::Tessellation;
 pub use profile::{load_profile, load_profile_or_section, read_profile, PolygonDoc, Profile};
 pub use section::Section;
+pub use units::LengthUnit;

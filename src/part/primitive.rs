@@ -33,13 +33,28 @@ impl Default for Tessellation {
 /// An axis-aligned box of the given full size, centred at the origin.
 pub fn cuboid(size: Vector3<f64>) -> TriMesh {
     let h = size / 2.0;
-    let mut vertices = Vec::with_capacity(8);
-    for i in 0..8 {
-        let sx = if i & 1 == 0 { -h.x } else { h.x };
-        let sy = if i & 2 == 0 { -h.y } else { h.y };
-        let sz = if i & 4 == 0 { -h.z } else { h.z };
-        vertices.push(Point3::new(sx, sy, sz));
-    }
+    cuboid_between(Point3::from(-h), Point3::from(h))
+}
+
+/// The axis-aligned box with opposite corners `lo` and `hi` (its vertices are exactly these
+/// coordinates).
+pub fn cuboid_between(lo: Point3<f64>, hi: Point3<f64>) -> TriMesh {
+    hexahedron(std::array::from_fn(|i| {
+        Point3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    }))
+}
+
+/// A hexahedron with a box's topology from its eight corners in box order: corner `i` is
+/// at the high end of x when bit 0 of `i` is set, of y for bit 1, of z for bit 2. The
+/// faces are planar only when the corners make them so (a box, a wedge with a sloped top);
+/// each quad is split into two triangles, outward-oriented when the corners are in box
+/// order.
+pub fn hexahedron(corners: [Point3<f64>; 8]) -> TriMesh {
+    let vertices = corners.to_vec();
     // Quads counter-clockwise seen from outside.
     let quads: [[u32; 4]; 6] = [
         [0, 2, 3, 1], // -z

@@ -10,8 +10,9 @@ use std::path::Path;
 
 use nalgebra::Vector2;
 
-use super::load::{extension, LoadOptions, Units, DEFAULT_MESH_UNITS};
+use super::load::{extension, LoadOptions, DEFAULT_MESH_UNITS};
 use super::polygon::{Polygon, PolygonError};
+use super::units::LengthUnit;
 use crate::{Error, Result};
 
 /// The format tag of the polygon document.
@@ -36,7 +37,7 @@ pub struct Profile {
     /// The polygon, counter-clockwise, metres.
     pub polygon: Polygon,
     /// The unit of the file's coordinates.
-    pub units: Units,
+    pub units: LengthUnit,
     /// Things the user should know (default unit, reversed orientation, ignored entities).
     pub warnings: Vec<String>,
 }
@@ -93,8 +94,8 @@ pub(crate) fn polygon_from(
 }
 
 /// Converts a units string of a profile document.
-pub(crate) fn parse_units(path: &Path, place: &str, s: &str) -> Result<Units> {
-    s.parse::<Units>()
+pub(crate) fn parse_units(path: &Path, place: &str, s: &str) -> Result<LengthUnit> {
+    s.parse::<LengthUnit>()
         .map_err(|m| Error::input(path, place, m).with_hint("use \"mm\", \"m\" or \"in\""))
 }
 
@@ -151,7 +152,7 @@ pub fn polygon_doc_to_profile(
         .iter()
         .map(|v| Vector2::new(v[0], v[1]))
         .collect();
-    let polygon = polygon_from(path, "vertices", &raw, units.to_metres(), &mut warnings)?;
+    let polygon = polygon_from(path, "vertices", &raw, units.metres(), &mut warnings)?;
     Ok(Profile {
         polygon,
         units,
@@ -231,13 +232,13 @@ mod tests {
         // z = 8 mm: the base up to the step (65 x 50), with the pocket as a hole.
         let a = crate::part::load(&stl, &LoadOptions::default()).unwrap();
         let s = a.bodies[0].mesh.section(0.008);
-        assert_eq!((s.outer.len(), s.holes.len()), (1, 1));
-        assert!((s.outer[0].area() - 0.065 * 0.050).abs() < 1e-12);
-        assert!((s.holes[0].area() - 0.025 * 0.020).abs() < 1e-12);
+        assert_eq!((s.outer().len(), s.holes().len()), (1, 1));
+        assert!((s.outer()[0].area() - 0.065 * 0.050).abs() < 1e-12);
+        assert!((s.holes()[0].area() - 0.025 * 0.020).abs() < 1e-12);
         // z = 37 mm: the wall, cut by its window into two 12 x 18 strips.
         let s = a.bodies[0].mesh.section(0.037);
-        assert_eq!(s.outer.len(), 2);
-        for o in &s.outer {
+        assert_eq!(s.outer().len(), 2);
+        for o in &s.outer() {
             assert!((o.area() - 0.012 * 0.018).abs() < 1e-12);
         }
         // Default height: the middle (30 mm), the full wall section 12 x 50.

@@ -22,10 +22,11 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::body::{Assembly, GeometrySource};
 use super::check;
-use super::load::{make_body, read_mesh_file, LoadOptions, Loaded, Units, OPEN_HINT};
+use super::load::{make_body, read_mesh_file, LoadOptions, Loaded, OPEN_HINT};
 use super::mesh::TriMesh;
 use super::primitive::{self, Tessellation};
 use super::resolve::{resolve_uri, SearchEnv};
+use super::units::LengthUnit;
 use crate::{Error, Result};
 
 /// Relative disagreement (of the characteristic length) between the `<inertial>` centre of
@@ -155,7 +156,7 @@ pub fn xml_nesting_error(text: &str) -> Option<(usize, String)> {
 /// Loads a URDF file.
 pub(crate) fn load_urdf(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     if let Some(u) = options.units {
-        if u != Units::Metre {
+        if u != LengthUnit::Metre {
             return Err(Error::input(
                 path,
                 "",
@@ -379,7 +380,7 @@ pub(crate) fn load_urdf(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     }
     Ok(Loaded {
         assembly,
-        input_units: Units::Metre,
+        input_units: LengthUnit::Metre,
         units_defaulted: false,
         tessellation: options.tessellation,
     })

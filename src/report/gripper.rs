@@ -65,10 +65,7 @@ pub fn gripper_outputs(
         return Ok(None);
     }
     let units = job.mechanics.units;
-    let unit_name = serde_json::to_value(units)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default();
+    let unit_name = units.name();
     let mm_per_job = units.metres() * MM_PER_M;
     let bad = |field: &str, msg: String, hint: String| {
         Error::input(job_file, format!("gripper.{field}"), msg).with_hint(hint)

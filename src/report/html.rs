@@ -38,15 +38,15 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion};
-use sha2::{Digest, Sha256};
 
 use super::plot::{self, coord, esc, exact, num, Chart};
 use super::svg;
+use crate::doc::common::sha256_file;
 use crate::doc::grasp::{ForceModelName, ModelName};
 use crate::doc::job::{JobDoc, MeasureName};
 use crate::doc::layout::{GripperResult, LayoutDoc, LayoutStatus, Quality, LAYOUT_FORMAT};
 use crate::measure::{self, ForceModel, MeasureKind, MeasureOptions, SupportSet, Tolerance};
-use crate::part::{self, LoadOptions, Units};
+use crate::part::{self, LengthUnit, LoadOptions};
 use crate::wrench::{FrictionOptions, Space, WrenchSystem};
 use crate::Result;
 
@@ -226,16 +226,6 @@ impl FileCheck {
     }
 }
 
-fn sha256_of(path: &Path) -> Option<String> {
-    let bytes = std::fs::read(path).ok()?;
-    let d = Sha256::digest(&bytes);
-    let mut s = String::with_capacity(64);
-    for b in d {
-        let _ = write!(s, "{b:02x}");
-    }
-    Some(s)
-}
-
 /// Looks for `rel` in the layout's folder, then in the folder above it (the job's folder
 /// when the outputs went to the default `out/` beside the job), and hashes what it finds.
 pub fn check_file(dir: &Path, rel: &str, recorded: Option<&str>) -> FileCheck {
@@ -259,7 +249,7 @@ pub fn check_file(dir: &Path, rel: &str, recorded: Option<&str>) -> FileCheck {
             }
         }
     }
-    let actual = found.as_deref().and_then(sha256_of);
+    let actual = found.as_deref().and_then(|p| sha256_file(p).ok());
     FileCheck {
         path: rel.to_string(),
         recorded: recorded.map(str::to_string),
@@ -313,13 +303,6 @@ struct Context {
     svg: Option<String>,
     svg_note: String,
     notes: Vec<String>,
-}
-
-fn units_name(u: &impl serde::Serialize) -> Option<Units> {
-    serde_json::to_value(u)
-        .ok()?
-        .as_str()
-        .and_then(|s| s.parse().ok())
 }
 
 impl Context {
@@ -406,7 +389,10 @@ fn load_part(
     };
     let spec = job.and_then(|(j, _)| j.parts.iter().find(|s| s.id == id));
     let job_dir = job.and_then(|(_, p)| p.parent().map(Path::to_path_buf));
-    let default_units = l.job_units.as_deref().and_then(|u| u.parse::<Units>().ok());
+    let default_units = l
+        .job_units
+        .as_deref()
+        .and_then(|u| u.parse::<LengthUnit>().ok());
     let ext = part::load::extension(&path);
     let opts = LoadOptions {
         package_paths: match (spec, &job_dir) {
@@ -420,8 +406,7 @@ fn load_part(
         units: if ext == "urdf" {
             None
         } else {
-            spec.and_then(|s| s.units.as_ref().and_then(units_name))
-                .or(default_units)
+            spec.and_then(|s| s.units).or(default_units)
         },
         ..LoadOptions::default()
     };
@@ -1100,7 +1085,7 @@ fn fallback_svg(l: &LayoutDoc, ctx: &Context) -> svg::SvgLayout {
         for b in &info.bodies {
             let m = b.mesh.transformed(&pose);
             if let Some((lo, hi)) = m.bounding_box() {
-                let sec = crate::fixture::section::cross_section(&m, 0.5 * (lo.z + hi.z));
+                let sec = m.section(0.5 * (lo.z + hi.z));
                 outlines.push(svg::SvgOutline {
                     name: format!("{} {}", p.id, b.name),
                     loops: sec
@@ -1527,7 +1512,7 @@ fn wrench_panels(l: &LayoutDoc) -> std::result::Result<String, String> {
                 support.support_into(&u, &mut out, &mut chosen);
                 outline.push(nalgebra::Vector2::new(out[ia], out[ib]));
             }
-            let hull = crate::gripper::hull::convex_hull(&outline);
+            let hull = crate::part::hull::convex_hull(&outline);
             let points: Vec<[f64; 2]> = sys.all_wrenches().map(|w| [w[ia], w[ib]]).collect();
             let facet_pts: Vec<[f64; 2]> = facet
                 .map(|f| f.vertices.iter().map(|v| [v[ia], v[ib]]).collect())

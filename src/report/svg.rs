@@ -419,7 +419,6 @@ pub fn svg_from_fixture(
     chosen: &[crate::fixture::Candidate],
 ) -> SvgLayout {
     use crate::fixture::interference::{candidate_solids, element_pose};
-    use crate::fixture::section::cross_section;
     use crate::fixture::Solid;
     use nalgebra::Point3;
     let (plo, phi) = lattice.plate();
@@ -440,7 +439,8 @@ pub fn svg_from_fixture(
         .iter()
         .map(|(name, m)| {
             let loops = match m.bounding_box() {
-                Some((lo, hi)) => cross_section(m, 0.5 * (lo.z + hi.z))
+                Some((lo, hi)) => m
+                    .section(0.5 * (lo.z + hi.z))
                     .loops
                     .into_iter()
                     .map(|lp| lp.into_iter().map(|p| [p.x, p.y]).collect())

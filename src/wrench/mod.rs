@@ -37,6 +37,8 @@ pub mod closure;
 
 use nalgebra::{DVector, Point3, Vector3};
 
+use crate::part::{Body, Polygon, TriMesh};
+
 /// Planar (ℝ³ per body) or spatial (ℝ⁶ per body) mechanics.
 #[derive(
     Debug,
@@ -145,6 +147,46 @@ pub struct BodyFrame {
     /// Length ℓ that divides torques so figures do not depend on the unit (default: the
     /// largest distance from the torque reference to a vertex). ℓ = 1 is the thesis.
     pub characteristic_length: f64,
+}
+
+impl BodyFrame {
+    /// The frame at `torque_reference` with length `characteristic_length`; a length that
+    /// is not positive (a single point) is replaced by 1, the thesis's literal choice.
+    pub fn new(torque_reference: Point3<f64>, characteristic_length: f64) -> BodyFrame {
+        BodyFrame {
+            torque_reference,
+            characteristic_length: if characteristic_length > 0.0 {
+                characteristic_length
+            } else {
+                1.0
+            },
+        }
+    }
+
+    /// The default frame of a mesh: torque reference at its centre of mass, characteristic
+    /// length the largest distance from it to a vertex.
+    pub fn of_mesh(mesh: &TriMesh) -> BodyFrame {
+        let c = mesh.mass_properties().center_of_mass;
+        BodyFrame::new(c, mesh.max_distance_from(&c))
+    }
+
+    /// The default frame of a loaded body: its centre of mass and characteristic length as
+    /// recorded when it was loaded (the same as [`BodyFrame::of_mesh`] of its mesh).
+    pub fn of_body(body: &Body) -> BodyFrame {
+        BodyFrame::new(body.center_of_mass, body.characteristic_length)
+    }
+
+    /// The default frame of a planar polygon: torque reference at its centroid (z = 0),
+    /// characteristic length the largest distance from it to a vertex.
+    pub fn of_polygon(polygon: &Polygon) -> BodyFrame {
+        let c = polygon.centroid();
+        let l = polygon
+            .vertices()
+            .iter()
+            .map(|v| (v - c).norm())
+            .fold(0.0, f64::max);
+        BodyFrame::new(Point3::new(c.x, c.y, 0.0), l)
+    }
 }
 
 impl Default for BodyFrame {

@@ -1,7 +1,8 @@
 //! Randomized cover synthesis (chapter 4): MinCover, MaxScale, baselines, CLI.
 
 use clampwise::measure::{largest_scale_points, Tolerance};
-use clampwise::synth::cover::faces::{box_mesh, contact_candidates, mesh_frame, sample_boundary};
+use clampwise::part::primitive::cuboid;
+use clampwise::synth::cover::faces::{contact_candidates, sample_boundary};
 use clampwise::synth::cover::{
     self, exhaustive_max_scale, exhaustive_min_cover, greedy_cover,
     oracle::Gauge,
@@ -28,8 +29,8 @@ fn recheck(c: &Candidates, idx: &[usize], gauge: &Gauge) -> f64 {
 
 /// Frictionless contacts sampled on the unit cube: candidates in ℝ⁶.
 fn cube_points(n: usize, seed: u64) -> Candidates {
-    let mesh = box_mesh(Vector3::new(1.0, 1.0, 1.0));
-    let frame = mesh_frame(&mesh);
+    let mesh = cuboid(Vector3::new(2.0, 2.0, 2.0));
+    let frame = BodyFrame::of_mesh(&mesh);
     let pts: Vec<_> = sample_boundary(&mesh, n, seed)
         .into_iter()
         .map(|p| (0, p))
@@ -258,8 +259,8 @@ fn polytope_measures_agree_between_oracles() {
 
 #[test]
 fn two_bodies_in_r12_with_ball_k() {
-    let mesh = box_mesh(Vector3::new(1.0, 0.5, 0.5));
-    let frame = mesh_frame(&mesh);
+    let mesh = cuboid(Vector3::new(2.0, 1.0, 1.0));
+    let frame = BodyFrame::of_mesh(&mesh);
     let mut pts = Vec::new();
     for body in 0..2 {
         for p in sample_boundary(&mesh, 12, 40 + body as u64) {
@@ -403,7 +404,7 @@ fn cli_says_when_no_cover_exists() {
 #[test]
 fn cli_reads_grasp_documents_with_friction() {
     let dir = tempfile::tempdir().unwrap();
-    let mesh = box_mesh(Vector3::new(1.0, 1.0, 1.0));
+    let mesh = cuboid(Vector3::new(2.0, 2.0, 2.0));
     let contacts: Vec<serde_json::Value> = sample_boundary(&mesh, 24, 21)
         .iter()
         .map(|p| {
@@ -442,7 +443,7 @@ fn cli_reads_grasp_documents_with_friction() {
 fn faces_version_compared_with_a_fixed_boundary_sample() {
     use clampwise::synth::cover::faces::face_cover;
     let mesh = clampwise::synth::cover::faces::l_bracket_mesh();
-    let frame = mesh_frame(&mesh);
+    let frame = BodyFrame::of_mesh(&mesh);
     let o = ExpandingOracle::new(Gauge::Ball);
     let c = 8;
     let mut face_q = Vec::new();

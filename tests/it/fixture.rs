@@ -9,39 +9,13 @@ use clampwise::fixture::candidates::{generate, CandidateOptions, CONTACT_TOLERAN
 use clampwise::fixture::interference::{check, collide, filter, DropReason, PartSet};
 use clampwise::fixture::placement::{contact_placements, grid_placements, PlacementOptions};
 use clampwise::fixture::resting::resting_faces;
-use clampwise::fixture::section::{cross_section, mesh_contains};
 use clampwise::fixture::{BoreIndex, Candidate, Kit, Lattice};
+use clampwise::part::section::mesh_contains;
 use clampwise::part::TriMesh;
 use clampwise::Error;
 
 use crate::common::usd_validate;
-
-fn box_mesh(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
-    let v = |i: usize| {
-        Point3::new(
-            if i & 1 == 0 { lo[0] } else { hi[0] },
-            if i & 2 == 0 { lo[1] } else { hi[1] },
-            if i & 4 == 0 { lo[2] } else { hi[2] },
-        )
-    };
-    TriMesh {
-        vertices: (0..8).map(v).collect(),
-        triangles: vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ],
-    }
-}
+use crate::shapes::block;
 
 fn system16() -> (Kit, Lattice) {
     let (_, doc) = find_kit("system16-metric", None).expect("system16 kit");
@@ -53,7 +27,7 @@ fn system16() -> (Kit, Lattice) {
 /// A 120 × 80 × 40 mm block whose left and front sides touch Ø16 pins in bore column 2 and
 /// bore row 2 (bore centres at 100 mm, pin radius 8 mm).
 fn touching_block() -> TriMesh {
-    box_mesh([0.108, 0.108, 0.0], [0.228, 0.188, 0.04])
+    block([0.108, 0.108, 0.0], [0.228, 0.188, 0.04])
 }
 
 fn box_distance(p: &Point3<f64>, lo: [f64; 3], hi: [f64; 3]) -> f64 {
@@ -276,7 +250,7 @@ fn pin_stop_and_clamp_contacts_touch_the_part_with_inward_normals() {
 #[test]
 fn rest_buttons_support_a_lifted_part() {
     let (kit, lattice) = system16();
-    let part = box_mesh([0.09, 0.09, 0.025], [0.21, 0.16, 0.06]);
+    let part = block([0.09, 0.09, 0.025], [0.21, 0.16, 0.06]);
     let cands = generate(&kit, &lattice, &[part], &CandidateOptions::default());
     let rests: Vec<&Candidate> = cands
         .iter()
@@ -326,7 +300,7 @@ fn interference_drops_elements_inside_the_part_and_off_the_table() {
         Some(DropReason::Part)
     );
     // a tall pin buried entirely in a larger part is inside, not just intersecting
-    let big = box_mesh([0.05, 0.05, 0.0], [0.3, 0.3, 0.2]);
+    let big = block([0.05, 0.05, 0.0], [0.3, 0.3, 0.2]);
     let big_parts = PartSet::new(std::slice::from_ref(&big)).unwrap();
     let mut buried = pin.clone();
     buried.bore = BoreIndex::grid(3, 3);
@@ -393,13 +367,13 @@ fn interference_drops_elements_inside_the_part_and_off_the_table() {
 #[test]
 fn contact_placements_put_two_pins_exactly_on_the_part() {
     let (kit, lattice) = system16();
-    let block = box_mesh([0.0, 0.0, 0.0], [0.12, 0.08, 0.04]);
+    let block = block([0.0, 0.0, 0.0], [0.12, 0.08, 0.04]);
     let com = Point3::new(0.06, 0.04, 0.02);
     let faces = resting_faces(&block.vertices, &com).unwrap();
     assert_eq!(faces.len(), 6);
     let rest = &faces[0];
     let rested = block.transformed(&rest.pose);
-    let section = cross_section(&rested, 0.02);
+    let section = rested.section(0.02);
     let opts = PlacementOptions {
         rotation_step: 30f64.to_radians(),
         translation_steps: 2,
@@ -449,7 +423,7 @@ type DemoScene = (
 
 fn demo_scene() -> DemoScene {
     let (kit, lattice) = system16();
-    let local = box_mesh([0.0, 0.0, 0.0], [0.12, 0.08, 0.04]);
+    let local = block([0.0, 0.0, 0.0], [0.12, 0.08, 0.04]);
     let pose = Isometry3::translation(0.108, 0.108, 0.0);
     let placed = local.transformed(&pose);
     let parts = PartSet::new(std::slice::from_ref(&placed)).unwrap();
@@ -552,34 +526,6 @@ fn svg_top_view_is_to_scale_labelled_and_reproducible() {
         xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
     assert!((w - 120.0).abs() < 1e-3, "outline width {w} mm");
     assert_eq!(a.matches("<g").count(), a.matches("</g>").count());
-}
-
-#[test]
-fn local_section_agrees_with_the_part_module_section() {
-    // twin check: fixture::section (segments with normals) against part::section (polygons)
-    let mesh = clampwise::synth::cover::faces::l_bracket_mesh();
-    let (lo, hi) = mesh.bounding_box().unwrap();
-    for k in 1..5 {
-        let z = lo.z + (hi.z - lo.z) * k as f64 / 5.0 + 1e-7;
-        let mine = cross_section(&mesh, z);
-        let area_mine: f64 = mine
-            .loops
-            .iter()
-            .map(|l| {
-                clampwise::part::polygon::signed_area(
-                    &l.iter().map(|p| p.coords).collect::<Vec<_>>(),
-                )
-            })
-            .sum();
-        let theirs = mesh.section(z);
-        let area_theirs: f64 = theirs.outer.iter().map(|p| p.area()).sum::<f64>()
-            - theirs.holes.iter().map(|p| p.area()).sum::<f64>();
-        assert!(area_mine > 0.0);
-        assert!(
-            (area_mine - area_theirs).abs() < 1e-9 * area_theirs.abs().max(1e-12),
-            "z = {z}: {area_mine} vs {area_theirs}"
-        );
-    }
 }
 
 #[test]

@@ -383,42 +383,10 @@ fn cli_triangle_json_and_all() {
 // ---------------------------------------------------------------------------------------
 // Two-finger frictional grasps (§1.4.1)
 
+use crate::shapes::wedge;
 use clampwise::part::TriMesh;
 use clampwise::synth::grasp2::{two_finger_grasps, Grasp2Options};
 use nalgebra::Point3;
-
-/// A hexahedron with the cube's topology: bottom z = 0 over [0,l]×[0,w], top rising from
-/// z = h0 at x = 0 to z = h0 + l·tan(beta) at x = l.
-fn wedge(l: f64, w: f64, h0: f64, beta: f64) -> TriMesh {
-    let h1 = h0 + l * beta.tan();
-    let v = |x: f64, y: f64, z: f64| Point3::new(x, y, z);
-    TriMesh {
-        vertices: vec![
-            v(0., 0., 0.),
-            v(l, 0., 0.),
-            v(l, w, 0.),
-            v(0., w, 0.),
-            v(0., 0., h0),
-            v(l, 0., h1),
-            v(l, w, h1),
-            v(0., w, h0),
-        ],
-        triangles: vec![
-            [0, 2, 1],
-            [0, 3, 2],
-            [4, 5, 6],
-            [4, 6, 7],
-            [0, 1, 5],
-            [0, 5, 4],
-            [1, 2, 6],
-            [1, 6, 5],
-            [2, 3, 7],
-            [2, 7, 6],
-            [3, 0, 4],
-            [3, 4, 7],
-        ],
-    }
-}
 
 fn face_with_normal(r: &clampwise::synth::grasp2::Grasp2Result, n: [f64; 3]) -> usize {
     r.faces

@@ -24,7 +24,7 @@ pub fn random_polygon(rng: &mut ChaCha8Rng, convex: bool) -> Polygon {
                     Vector2::new(s * a.cos(), s * a.sin())
                 })
                 .collect();
-            let h = clampwise::gripper::hull::convex_hull(&pts);
+            let h = clampwise::part::hull::convex_hull(&pts);
             if h.len() >= 3 {
                 if let Ok(p) = Polygon::new(h) {
                     return p;

@@ -10,7 +10,7 @@ use clampwise::doc::layout::{LayoutDoc, LayoutStatus};
 use clampwise::fixture::interference::{PartSet, ALLOWED_PENETRATION};
 use clampwise::fixture::Kit;
 use clampwise::measure::{measure, ForceModel, MeasureKind, MeasureOptions};
-use clampwise::part::{LoadOptions, TriMesh, Units};
+use clampwise::part::{LengthUnit, LoadOptions, TriMesh};
 use clampwise::wrench::closure::{closure, ClosureOptions};
 use clampwise::wrench::{FrictionOptions, Space, WrenchSystem};
 use nalgebra::{Isometry3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
@@ -78,7 +78,7 @@ fn world_meshes(job_file: &Path, layout: &LayoutDoc) -> Vec<TriMesh> {
                     .map(|(k, v)| (k.clone(), dir.join(v)))
                     .collect(),
                 units: (clampwise::part::load::extension(&src) != "urdf")
-                    .then_some(Units::Millimetre),
+                    .then_some(LengthUnit::Millimetre),
                 ..LoadOptions::default()
             };
             clampwise::part::load(&src, &opts)

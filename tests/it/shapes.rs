@@ -1,5 +1,33 @@
-//! Test shapes written as part files, shared by the integration tests and the fixture
-//! benchmark (`benches/fixture.rs` includes this file with `#[path]`).
+//! Test shapes, as meshes and written as part files, shared by the integration tests and
+//! the fixture benchmark (`benches/fixture.rs` includes this file with `#[path]`, and uses
+//! only some of them).
+#![allow(dead_code)]
+
+use clampwise::part::primitive::{cuboid_between, hexahedron};
+use clampwise::part::TriMesh;
+use nalgebra::Point3;
+
+/// The axis-aligned box with corners `lo` and `hi` (its vertices are exactly these
+/// coordinates).
+pub fn block(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
+    cuboid_between(Point3::from(lo), Point3::from(hi))
+}
+
+/// A wedge: bottom z = 0 over [0, l] × [0, w], top rising from z = h0 at x = 0 to
+/// z = h0 + l·tan(beta) at x = l (a box's topology).
+pub fn wedge(l: f64, w: f64, h0: f64, beta: f64) -> TriMesh {
+    let h1 = h0 + l * beta.tan();
+    hexahedron(std::array::from_fn(|i| {
+        let x = if i & 1 == 0 { 0.0 } else { l };
+        let y = if i & 2 == 0 { 0.0 } else { w };
+        let z = match (i & 4 == 0, i & 1 == 0) {
+            (true, _) => 0.0,
+            (false, true) => h0,
+            (false, false) => h1,
+        };
+        Point3::new(x, y, z)
+    }))
+}
 
 /// A binary-free ASCII STL of an axis-aligned box (mm).
 pub fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {

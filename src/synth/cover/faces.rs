@@ -30,7 +30,8 @@
 //! [`sample_boundary`] draws area-weighted points of a mesh's triangles (seeded), and
 //! [`contact_candidates`] turns them into candidates (one per contact, with its friction
 //! cone) — the fixed boundary sample the face version is compared with, and the input of
-//! the benchmarks. [`box_mesh`] and [`l_bracket_mesh`] build test parts in code.
+//! the benchmarks. [`l_bracket_mesh`] builds a test part in code (boxes are
+//! [`crate::part::primitive::cuboid`]).
 
 use nalgebra::{DVector, Point3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -42,39 +43,6 @@ use super::oracle::{BadFacetOracle, OracleAnswer, SEE_TOL};
 use super::{quality, size_bound, Candidates, CoverError, CoverOptions, Gauge};
 use crate::part::mesh::TriMesh;
 use crate::wrench::{BodyFrame, Contact, ContactModel, FrictionOptions, Space, WrenchSystem};
-
-/// An axis-aligned box centred at the origin with half-extents `h`, outward CCW triangles.
-pub fn box_mesh(h: Vector3<f64>) -> TriMesh {
-    let v = |x: f64, y: f64, z: f64| Point3::new(x * h.x, y * h.y, z * h.z);
-    let vertices = vec![
-        v(-1.0, -1.0, -1.0),
-        v(1.0, -1.0, -1.0),
-        v(1.0, 1.0, -1.0),
-        v(-1.0, 1.0, -1.0),
-        v(-1.0, -1.0, 1.0),
-        v(1.0, -1.0, 1.0),
-        v(1.0, 1.0, 1.0),
-        v(-1.0, 1.0, 1.0),
-    ];
-    let triangles = vec![
-        [0, 2, 1],
-        [0, 3, 2],
-        [4, 5, 6],
-        [4, 6, 7],
-        [0, 1, 5],
-        [0, 5, 4],
-        [1, 2, 6],
-        [1, 6, 5],
-        [2, 3, 7],
-        [2, 7, 6],
-        [3, 0, 4],
-        [3, 4, 7],
-    ];
-    TriMesh {
-        vertices,
-        triangles,
-    }
-}
 
 /// An L-bracket: the L-shaped profile `(0,0) (3,0) (3,1) (1,1) (1,3) (0,3)` (x, y) extruded
 /// along z over `[0, 2]`, outward CCW triangles.
@@ -108,21 +76,6 @@ pub fn l_bracket_mesh() -> TriMesh {
     TriMesh {
         vertices,
         triangles,
-    }
-}
-
-/// The default body frame of a mesh: torque reference at the centre of mass, characteristic
-/// length the largest distance from it to a vertex.
-pub fn mesh_frame(mesh: &TriMesh) -> BodyFrame {
-    let c = mesh.mass_properties().center_of_mass;
-    let l = mesh
-        .vertices
-        .iter()
-        .map(|v| (v - c).norm())
-        .fold(0.0, f64::max);
-    BodyFrame {
-        torque_reference: c,
-        characteristic_length: if l > 0.0 { l } else { 1.0 },
     }
 }
 
@@ -532,12 +485,13 @@ pub fn face_cover(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::part::primitive::cuboid;
     use crate::synth::cover::ExpandingOracle;
 
     #[test]
     fn test_meshes_are_closed_and_outward() {
         for (m, vol) in [
-            (box_mesh(Vector3::new(1.0, 2.0, 3.0)), 48.0),
+            (cuboid(Vector3::new(2.0, 4.0, 6.0)), 48.0),
             (l_bracket_mesh(), 10.0),
         ] {
             let mp = m.mass_properties();
@@ -561,8 +515,8 @@ mod tests {
 
     #[test]
     fn faces_maxscale_finds_a_closure_grasp_of_a_box() {
-        let mesh = box_mesh(Vector3::new(1.0, 1.0, 1.0));
-        let frame = mesh_frame(&mesh);
+        let mesh = cuboid(Vector3::new(2.0, 2.0, 2.0));
+        let frame = BodyFrame::of_mesh(&mesh);
         let o = ExpandingOracle::new(Gauge::Ball);
         let r = face_cover(
             &mesh,

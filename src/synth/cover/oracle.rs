@@ -1044,15 +1044,17 @@ mod tests {
 #[cfg(test)]
 mod timing {
     use super::*;
-    use crate::synth::cover::faces::{box_mesh, contact_candidates, mesh_frame, sample_boundary};
+    use crate::part::primitive::cuboid;
+    use crate::synth::cover::faces::{contact_candidates, sample_boundary};
+    use crate::wrench::BodyFrame;
     use crate::wrench::{ContactModel, FrictionOptions};
     use nalgebra::Vector3;
 
     #[test]
     #[ignore]
     fn timing_r12() {
-        let b = box_mesh(Vector3::new(1.5, 1.0, 0.5));
-        let f = mesh_frame(&b);
+        let b = cuboid(Vector3::new(3.0, 2.0, 1.0));
+        let f = BodyFrame::of_mesh(&b);
         for n in [20usize, 40, 80, 160] {
             let mut pts: Vec<_> = sample_boundary(&b, n / 2, 1)
                 .into_iter()
