@@ -16,14 +16,12 @@
 use std::path::{Path, PathBuf};
 
 use clampwise::doc::grasp::GraspDoc;
-use clampwise::wrench::closure::{closure, to_body_twist, ClosureOptions};
-use clampwise::wrench::{BodyFrame, Space, WrenchSystem};
+use clampwise::wrench::closure::{closure, to_body_twist, ClosureMethod, ClosureOptions};
+use clampwise::wrench::grasp::Grasp;
 use clampwise::{Error, Result};
-use nalgebra::Point3;
-use rayon::prelude::*;
-use serde_json::{json, Value};
+use serde_json::Value;
 
-use super::{LoadedPart, Outcome};
+use super::{frames_json, OneOrMany, Outcome};
 
 /// Arguments of `clampwise closure`.
 #[derive(clap::Args)]
@@ -43,10 +41,46 @@ pub struct Args {
     batch: Option<PathBuf>,
 }
 
+/// What `clampwise closure --json` prints.
+#[derive(serde::Serialize)]
+struct ClosureJson {
+    /// Force closure.
+    closure: bool,
+    /// Equilibrium (0 in the convex hull of the wrenches).
+    equilibrium: bool,
+    /// The smallest of the axis margins.
+    margin: f64,
+    /// The margin along each axis direction of the wrench space.
+    axis_margins: Vec<f64>,
+    /// Body twists `[v, ω]` per body when not in closure.
+    twist: Option<Vec<f64>>,
+    /// The same twist in wrench coordinates (`[v, ℓω]`).
+    twist_wrench_coordinates: Option<Vec<f64>>,
+    /// Bodies that move along the twist.
+    moving_bodies: Vec<usize>,
+    /// Dimension of the wrench space.
+    dim: usize,
+    /// Number of bodies.
+    bodies: usize,
+    /// Number of contacts.
+    contacts: usize,
+    /// Number of wrenches.
+    wrenches: usize,
+    /// Friction discretization loss factor.
+    loss_factor: f64,
+    /// Torque reference(s).
+    torque_reference: OneOrMany<Vec<f64>>,
+    /// Characteristic length(s).
+    characteristic_length: OneOrMany<f64>,
+    /// How the answer was obtained.
+    method: ClosureMethod,
+}
+
 /// Runs `clampwise closure`.
 pub fn run(args: Args) -> Result<Outcome> {
+    let part = args.part.as_deref();
     if let Some(batch) = &args.batch {
-        return run_batch(batch, args.part.as_deref());
+        return super::run_jsonl(batch, |doc, name, base| evaluate(doc, name, base, part));
     }
     let Some(file) = &args.grasp else {
         return Err(Error::Usage(
@@ -55,106 +89,14 @@ pub fn run(args: Args) -> Result<Outcome> {
     };
     let doc = GraspDoc::read(file)?;
     let base = file.parent().unwrap_or(Path::new("."));
-    let (value, in_closure) = evaluate(&doc, file, base, args.part.as_deref())?;
+    let (value, outcome) = evaluate(&doc, file, base, part)?;
+    let value = super::json_object(&value)?;
     if args.json {
         super::print_json(&value)?;
     } else {
         print_human(&value);
     }
-    Ok(if in_closure {
-        Outcome::Success
-    } else {
-        Outcome::NoSolution
-    })
-}
-
-fn run_batch(batch: &Path, part: Option<&Path>) -> Result<Outcome> {
-    let text = std::fs::read_to_string(batch).map_err(|e| Error::io(batch, e))?;
-    let base = batch.parent().unwrap_or(Path::new("."));
-    let lines: Vec<(usize, &str)> = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| (i + 1, l))
-        .collect();
-    let results: Vec<(Value, Option<bool>)> = lines
-        .par_iter()
-        .map(|&(n, line)| {
-            let name = PathBuf::from(format!("{}:{n}", batch.display()));
-            let r =
-                GraspDoc::from_json(line, &name).and_then(|doc| evaluate(&doc, &name, base, part));
-            match r {
-                Ok((mut v, c)) => {
-                    v["line"] = json!(n);
-                    (v, Some(c))
-                }
-                Err(e) => (json!({"line": n, "error": e.to_string()}), None),
-            }
-        })
-        .collect();
-    let mut bad = false;
-    let mut open = false;
-    for (v, c) in &results {
-        let s = serde_json::to_string(v)
-            .map_err(|e| Error::Usage(format!("cannot serialize output: {e}")))?;
-        println!("{s}");
-        match c {
-            None => bad = true,
-            Some(false) => open = true,
-            Some(true) => {}
-        }
-    }
-    if bad {
-        return Err(Error::Usage(format!(
-            "{}: some lines could not be evaluated (see their \"error\" objects)",
-            batch.display()
-        )));
-    }
-    Ok(if open {
-        Outcome::NoSolution
-    } else {
-        Outcome::Success
-    })
-}
-
-/// The body frames of a grasp: the document's values, else the part's centre of mass and
-/// characteristic length when a part is given (`--part` or the document's `part`, relative
-/// to `base`), else the origin and ℓ = 1.
-pub fn grasp_frames(doc: &GraspDoc, base: &Path, part: Option<&Path>) -> Result<Vec<BodyFrame>> {
-    let path = match (part, &doc.part) {
-        (Some(p), _) => Some(p.to_path_buf()),
-        (None, Some(p)) => Some(base.join(p)),
-        _ => None,
-    };
-    let defaults: Option<Vec<BodyFrame>> = match &path {
-        None => None,
-        Some(p) => Some(LoadedPart::load(p, doc.space)?.frames()),
-    };
-    Ok(doc.frames(defaults.as_deref()))
-}
-
-/// The torque references and characteristic lengths as JSON (one value when one body).
-pub fn frames_json(space: Space, frames: &[BodyFrame]) -> (Value, Value) {
-    let pt = |p: &Point3<f64>| -> Value {
-        if space == Space::Planar {
-            json!([p.x, p.y])
-        } else {
-            json!([p.x, p.y, p.z])
-        }
-    };
-    let refs: Vec<Value> = frames.iter().map(|f| pt(&f.torque_reference)).collect();
-    let lens: Vec<Value> = frames
-        .iter()
-        .map(|f| json!(f.characteristic_length))
-        .collect();
-    let one = |v: Vec<Value>| {
-        if v.len() == 1 {
-            v[0].clone()
-        } else {
-            Value::Array(v)
-        }
-    };
-    (one(refs), one(lens))
+    Ok(outcome)
 }
 
 fn evaluate(
@@ -162,38 +104,40 @@ fn evaluate(
     file: &Path,
     base: &Path,
     part: Option<&Path>,
-) -> Result<(Value, bool)> {
-    let contacts = doc.to_contacts(file)?;
-    let frames = grasp_frames(doc, base, part)?;
-    let friction = doc.friction();
-    let sys = WrenchSystem::new(doc.space, &contacts, &frames, &friction)
-        .map_err(|e| Error::input(file, "contacts", e.to_string()))?;
-    let r = closure(&sys, &ClosureOptions::default())?;
+) -> Result<(ClosureJson, Outcome)> {
+    let g = Grasp::load(doc, file, base, part)?;
+    let sys = &g.system;
+    let r = closure(sys, &ClosureOptions::default())?;
     let twist = r.twist.as_ref().map(|t| {
-        let b = to_body_twist(sys.space, &frames, t);
+        let b = to_body_twist(sys.space, &g.frames, t);
         b.iter()
             .map(|&x| if x == 0.0 { 0.0 } else { x })
             .collect::<Vec<f64>>()
     });
-    let (refs, lens) = frames_json(doc.space, &frames);
-    let value = json!({
-        "closure": r.in_closure,
-        "equilibrium": r.equilibrium,
-        "margin": r.margin,
-        "axis_margins": r.axis_margins,
-        "twist": twist,
-        "twist_wrench_coordinates": r.twist.as_ref().map(|t| t.as_slice().to_vec()),
-        "moving_bodies": r.moving_bodies,
-        "dim": r.dim,
-        "bodies": sys.bodies,
-        "contacts": sys.contacts.len(),
-        "wrenches": sys.len(),
-        "loss_factor": sys.loss_factor,
-        "torque_reference": refs,
-        "characteristic_length": lens,
-        "method": r.method,
-    });
-    Ok((value, r.in_closure))
+    let (refs, lens) = frames_json(doc.space, &g.frames);
+    let value = ClosureJson {
+        closure: r.in_closure,
+        equilibrium: r.equilibrium,
+        margin: r.margin,
+        axis_margins: r.axis_margins,
+        twist,
+        twist_wrench_coordinates: r.twist.as_ref().map(|t| t.as_slice().to_vec()),
+        moving_bodies: r.moving_bodies,
+        dim: r.dim,
+        bodies: sys.bodies,
+        contacts: sys.contacts.len(),
+        wrenches: sys.len(),
+        loss_factor: sys.loss_factor,
+        torque_reference: refs,
+        characteristic_length: lens,
+        method: r.method,
+    };
+    let outcome = if r.in_closure {
+        Outcome::Success
+    } else {
+        Outcome::NoSolution
+    };
+    Ok((value, outcome))
 }
 
 fn print_human(v: &Value) {

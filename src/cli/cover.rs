@@ -248,10 +248,7 @@ fn read_candidates(path: &Path) -> Result<Loaded> {
         return read_wrenches(&text, path);
     }
     let doc = clampwise::doc::GraspDoc::from_json(&text, path)?;
-    let contacts = doc.to_contacts(path)?;
-    let frames = doc.frames(None);
-    let sys = clampwise::wrench::WrenchSystem::new(doc.space, &contacts, &frames, &doc.friction())
-        .map_err(|e| Error::input(path, "contacts", e.to_string()))?;
+    let sys = clampwise::wrench::grasp::Grasp::new(&doc, path, None)?.system;
     let block = sys.space.block_dim();
     let cands = Candidates::new(sys.dim, sys.contacts)
         .map_err(|e| Error::input(path, "contacts", e.to_string()))?;

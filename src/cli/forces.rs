@@ -13,13 +13,13 @@ use std::path::{Path, PathBuf};
 use clampwise::doc::grasp::{ForceModelName, GraspDoc};
 use clampwise::measure::forces::force_targets;
 use clampwise::measure::ForceModel;
-use clampwise::wrench::{Space, WrenchSystem};
+use clampwise::wrench::grasp::Grasp;
+use clampwise::wrench::Space;
 use clampwise::{Error, Result};
 use nalgebra::DVector;
-use serde_json::{json, Value};
+use serde_json::Value;
 
-use super::closure::{frames_json, grasp_frames};
-use super::Outcome;
+use super::{frames_json, OneOrMany, Outcome};
 
 /// Arguments of `clampwise forces`.
 #[derive(clap::Args)]
@@ -29,10 +29,9 @@ pub struct Args {
     /// The external wrench on the part: "fx,fy,fz,tx,ty,tz" per body (planar "fx,fy,tz").
     #[arg(long, allow_hyphen_values = true)]
     wrench: String,
-    /// Force model: sum (default, or the document's), max or groups (groups from the
-    /// document).
-    #[arg(long, value_name = "sum|max|groups")]
-    force_model: Option<String>,
+    /// Force model (default: the document's, else sum; groups from the document).
+    #[arg(long, value_enum)]
+    force_model: Option<ForceModelName>,
     /// The part, overriding the document's `part` (default torque references and ℓ).
     #[arg(long)]
     part: Option<PathBuf>,
@@ -41,43 +40,59 @@ pub struct Args {
     json: bool,
 }
 
+/// What `clampwise forces --json` prints.
+#[derive(serde::Serialize)]
+struct ForcesJson {
+    /// Resistible within the force limits.
+    feasible: bool,
+    /// Resistible at some scale.
+    resistible: bool,
+    /// The force model's name.
+    force_model: &'static str,
+    /// The wrench as given.
+    wrench: Vec<f64>,
+    /// The wrench in wrench-space coordinates (torques divided by ℓ).
+    wrench_coordinates: Vec<f64>,
+    /// Force per contact.
+    forces: Vec<f64>,
+    /// Coefficients per contact wrench.
+    coefficients: Vec<Vec<f64>>,
+    /// Sum of the finger forces.
+    total: f64,
+    /// Largest finger force.
+    max: f64,
+    /// Non-zero coefficients.
+    nonzero: usize,
+    /// Contacts with a non-zero force.
+    active_contacts: usize,
+    /// The scale of the limits needed to resist the wrench.
+    required_scale: Option<f64>,
+    /// The factor by which the wrench is outside the resistible set.
+    excess: Option<f64>,
+    /// Residual of the force balance.
+    residual: f64,
+    /// Dimension of the wrench space.
+    dim: usize,
+    /// Number of contacts.
+    contacts: usize,
+    /// Number of wrenches.
+    wrenches: usize,
+    /// Friction discretization loss factor.
+    loss_factor: f64,
+    /// Torque reference(s).
+    torque_reference: OneOrMany<Vec<f64>>,
+    /// Characteristic length(s).
+    characteristic_length: OneOrMany<f64>,
+}
+
 /// Runs `clampwise forces`.
 pub fn run(args: Args) -> Result<Outcome> {
     let file = &args.grasp;
     let doc = GraspDoc::read(file)?;
     let base = file.parent().unwrap_or(Path::new("."));
-    let contacts = doc.to_contacts(file)?;
-    let frames = grasp_frames(&doc, base, args.part.as_deref())?;
-    let sys = WrenchSystem::new(doc.space, &contacts, &frames, &doc.friction())
-        .map_err(|e| Error::input(file, "contacts", e.to_string()))?;
-    let model = match args.force_model.as_deref() {
-        Some("sum") => ForceModelName::Sum,
-        Some("max") => ForceModelName::Max,
-        Some("groups") => ForceModelName::Groups,
-        Some(other) => {
-            return Err(Error::Usage(format!(
-                "unknown force model `{other}`: use sum, max or groups"
-            )))
-        }
-        None => doc.force_model.unwrap_or(ForceModelName::Sum),
-    };
-    let model = match model {
-        ForceModelName::Sum => ForceModel::Sum,
-        ForceModelName::Max => ForceModel::Max,
-        ForceModelName::Groups => match &doc.groups {
-            Some(g) => ForceModel::Groups(g.clone()),
-            None => {
-                return Err(Error::input(
-                    file,
-                    "groups",
-                    "missing: the groups force model needs groups",
-                )
-                .with_hint(
-                    "add \"groups\": [[0, 1], [2, 3]] (a partition of the contact indices)",
-                ))
-            }
-        },
-    };
+    let g = Grasp::load(&doc, file, base, args.part.as_deref())?;
+    let (sys, frames) = (&g.system, &g.frames);
+    let model = ForceModel::of_grasp(&doc, file, args.force_model)?;
     let raw = parse_wrench(&args.wrench, sys.dim, doc.space)?;
     // Torques are divided by ℓ to enter the wrench space.
     let b = doc.space.block_dim();
@@ -87,30 +102,30 @@ pub fn run(args: Args) -> Result<Outcome> {
             v[i] /= f.characteristic_length;
         }
     }
-    let r = force_targets(&sys, &model, &v)?;
-    let (refs, lens) = frames_json(doc.space, &frames);
-    let value = json!({
-        "feasible": r.feasible,
-        "resistible": r.resistible,
-        "force_model": r.model,
-        "wrench": raw,
-        "wrench_coordinates": v.as_slice(),
-        "forces": r.forces,
-        "coefficients": r.coefficients,
-        "total": r.total,
-        "max": r.max,
-        "nonzero": r.nonzero,
-        "active_contacts": r.active_contacts,
-        "required_scale": r.required_scale,
-        "excess": r.excess,
-        "residual": r.residual,
-        "dim": sys.dim,
-        "contacts": sys.contacts.len(),
-        "wrenches": sys.len(),
-        "loss_factor": sys.loss_factor,
-        "torque_reference": refs,
-        "characteristic_length": lens,
-    });
+    let r = force_targets(sys, &model, &v)?;
+    let (torque_reference, characteristic_length) = frames_json(doc.space, frames);
+    let value = super::json_object(&ForcesJson {
+        feasible: r.feasible,
+        resistible: r.resistible,
+        force_model: r.model,
+        wrench: raw,
+        wrench_coordinates: v.as_slice().to_vec(),
+        forces: r.forces.clone(),
+        coefficients: r.coefficients.clone(),
+        total: r.total,
+        max: r.max,
+        nonzero: r.nonzero,
+        active_contacts: r.active_contacts,
+        required_scale: r.required_scale,
+        excess: r.excess,
+        residual: r.residual,
+        dim: sys.dim,
+        contacts: sys.contacts.len(),
+        wrenches: sys.len(),
+        loss_factor: sys.loss_factor,
+        torque_reference,
+        characteristic_length,
+    })?;
     if args.json {
         super::print_json(&value)?;
     } else {

@@ -3,10 +3,10 @@
 
 use super::Outcome;
 use clampwise::doc::grasp::GraspDoc;
-use clampwise::part::LoadOptions;
 use clampwise::synth::gait::{cone_facets, restoring_regions, Element, GaitRegion};
 use clampwise::wrench::closure::{closure, ClosureOptions};
-use clampwise::wrench::{BodyFrame, Space, WrenchSystem};
+use clampwise::wrench::grasp::{Grasp, GraspPart};
+use clampwise::wrench::{Space, WrenchSystem};
 use clampwise::{Error, Result};
 use nalgebra::{Point3, Vector3};
 use std::path::{Path, PathBuf};
@@ -28,48 +28,53 @@ pub struct Args {
     json: bool,
 }
 
-/// The boundary elements of the part and its default frame.
-fn elements(space: Space, part: &Path) -> Result<(Vec<Element>, BodyFrame)> {
-    match space {
-        Space::Planar => {
-            let poly = clampwise::part::load_profile(part)?;
-            let n = poly.len();
-            let c = poly.centroid();
-            let ell = poly
-                .vertices()
-                .iter()
-                .map(|v| (v - c).norm())
-                .fold(0.0, f64::max);
-            let els = (0..n)
-                .map(|i| {
-                    let (a, b) = poly.edge(i);
-                    let nn = poly.inward_normal(i);
-                    Element {
-                        index: i,
-                        points: vec![Point3::new(a.x, a.y, 0.0), Point3::new(b.x, b.y, 0.0)],
-                        normal: Vector3::new(nn.x, nn.y, 0.0),
-                    }
-                })
-                .collect();
-            Ok((
-                els,
-                BodyFrame {
-                    torque_reference: Point3::new(c.x, c.y, 0.0),
-                    characteristic_length: ell,
-                },
-            ))
-        }
-        Space::Spatial => {
-            let asm = clampwise::part::load(part, &LoadOptions::default())?;
-            let [body] = asm.bodies.as_slice() else {
+/// What `clampwise gait --json` prints.
+#[derive(serde::Serialize)]
+struct GaitJson<'a> {
+    /// The grasp document.
+    grasp: String,
+    /// The part file.
+    part: String,
+    /// Planar or spatial.
+    space: Space,
+    /// The finger lifted.
+    release: usize,
+    /// Whether the full grasp is in closure.
+    grasp_in_closure: bool,
+    /// Whether the grasp without the lifted finger is in closure.
+    closure_without_finger: bool,
+    /// Whether any restoring region was found.
+    found: bool,
+    /// Number of regions.
+    count: usize,
+    /// Where a free finger restores closure.
+    regions: &'a [GaitRegion],
+}
+
+/// The boundary elements of the part: a profile's edges, or the triangles of its one body.
+fn elements(part: &GraspPart, path: &Path) -> Result<Vec<Element>> {
+    match part {
+        GraspPart::Profile(poly) => Ok((0..poly.len())
+            .map(|i| {
+                let (a, b) = poly.edge(i);
+                let nn = poly.inward_normal(i);
+                Element {
+                    index: i,
+                    points: vec![Point3::new(a.x, a.y, 0.0), Point3::new(b.x, b.y, 0.0)],
+                    normal: Vector3::new(nn.x, nn.y, 0.0),
+                }
+            })
+            .collect()),
+        GraspPart::Bodies(bodies) => {
+            let [body] = bodies.as_slice() else {
                 return Err(Error::input(
-                    part,
+                    path,
                     "",
-                    format!("gait needs one body, the part has {}", asm.bodies.len()),
+                    format!("gait needs one body, the part has {}", bodies.len()),
                 ));
             };
             let m = &body.mesh;
-            let els = (0..m.triangles.len())
+            Ok((0..m.triangles.len())
                 .filter_map(|t| {
                     let n = m.triangle_normal(t);
                     (n.norm() > 0.0).then(|| Element {
@@ -78,14 +83,7 @@ fn elements(space: Space, part: &Path) -> Result<(Vec<Element>, BodyFrame)> {
                         normal: -n,
                     })
                 })
-                .collect();
-            Ok((
-                els,
-                BodyFrame {
-                    torque_reference: body.center_of_mass,
-                    characteristic_length: body.characteristic_length,
-                },
-            ))
+                .collect())
         }
     }
 }
@@ -127,24 +125,24 @@ pub fn run(args: Args) -> Result<Outcome> {
                 .into(),
         )),
     };
-    let (els, default_frame) = elements(doc.space, &part)?;
-    let frames = doc.frames(Some(&[default_frame]));
-    let friction = doc.friction();
+    let loaded = GraspPart::load(&part, doc.space)?;
+    let els = elements(&loaded, &part)?;
+    let g = Grasp::new(&doc, file, Some(loaded))?;
+    let (full, frames, friction) = (&g.system, &g.frames, &g.friction);
     let wrench_err =
         |e: clampwise::wrench::WrenchError| Error::input(file, "contacts", e.to_string());
-    let full = WrenchSystem::new(doc.space, &contacts, &frames, &friction).map_err(wrench_err)?;
     let rest: Vec<_> = contacts
         .iter()
         .enumerate()
         .filter(|(i, _)| *i != args.release)
         .map(|(_, c)| c.clone())
         .collect();
-    let rest_sys = WrenchSystem::new(doc.space, &rest, &frames, &friction).map_err(wrench_err)?;
+    let rest_sys = WrenchSystem::new(doc.space, &rest, frames, friction).map_err(wrench_err)?;
     let copts = ClosureOptions {
         diagnose: false,
         ..ClosureOptions::default()
     };
-    let full_closure = closure(&full, &copts)?.in_closure;
+    let full_closure = closure(full, &copts)?.in_closure;
     let rest_closure = if rest.is_empty() {
         false
     } else {
@@ -164,18 +162,18 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
     };
     if args.json {
-        let v = serde_json::json!({
-            "grasp": file.display().to_string(),
-            "part": part.display().to_string(),
-            "space": doc.space,
-            "release": args.release,
-            "grasp_in_closure": full_closure,
-            "closure_without_finger": rest_closure,
-            "found": !regions.is_empty(),
-            "count": regions.len(),
-            "regions": regions,
-        });
-        super::print_json(&v)?;
+        let v = GaitJson {
+            grasp: file.display().to_string(),
+            part: part.display().to_string(),
+            space: doc.space,
+            release: args.release,
+            grasp_in_closure: full_closure,
+            closure_without_finger: rest_closure,
+            found: !regions.is_empty(),
+            count: regions.len(),
+            regions: &regions,
+        };
+        super::print_json(&super::json_object(&v)?)?;
     } else if rest_closure {
         println!(
             "the grasp is in closure without finger {}: the free finger may go anywhere",

@@ -19,7 +19,7 @@ pub struct Args {
     all: bool,
     /// Force model for the reported quality: `sum` (ρ = cos(α_max/2)) or `max` (ρ = sin α_max).
     #[arg(long, value_enum, default_value = "sum")]
-    force_model: ForceModelArg,
+    force_model: ForceModel,
     /// Only these boundary pieces may carry fingers: a JSON list `[[edge, t0, t1], ...]`
     /// (fractions 0 ≤ t0 ≤ t1 ≤ 1 along edge `edge`, which runs from vertex `edge` to
     /// vertex `edge+1`), given inline or as the path of a file holding it.
@@ -27,7 +27,7 @@ pub struct Args {
     feasible: Option<String>,
     /// Algorithm: the O(n² log n) arrangement sweep or the O(n³) enumeration.
     #[arg(long, value_enum, default_value = "sweep")]
-    method: MethodArg,
+    method: Method,
     /// Height (metres, part frame) of the cutting plane when POLYGON is a 3-D part; the
     /// middle of the part when absent.
     #[arg(long, value_name = "HEIGHT")]
@@ -35,18 +35,6 @@ pub struct Args {
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     json: bool,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum ForceModelArg {
-    Sum,
-    Max,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum MethodArg {
-    Sweep,
-    Brute,
 }
 
 /// Parses `--feasible`: inline JSON or a file holding it.
@@ -93,15 +81,9 @@ pub fn run(args: Args) -> Result<Outcome> {
         None => None,
     };
     let opts = Grasp3Options {
-        method: match args.method {
-            MethodArg::Sweep => Method::Sweep,
-            MethodArg::Brute => Method::Brute,
-        },
+        method: args.method,
         all: args.all,
-        force_model: match args.force_model {
-            ForceModelArg::Sum => ForceModel::Sum,
-            ForceModelArg::Max => ForceModel::Max,
-        },
+        force_model: args.force_model,
         feasible,
     };
     let file = args

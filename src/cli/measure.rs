@@ -14,25 +14,25 @@ use clampwise::measure::polytope::{
     boundary_wrenches, mesh_boundary_wrenches, polygon_boundary_wrenches,
 };
 use clampwise::measure::{self, ForceModel, MeasureKind, MeasureOptions, Tolerance};
-use clampwise::wrench::{BodyFrame, Space, WrenchSystem};
+use clampwise::wrench::grasp::{Grasp, GraspPart};
+use clampwise::wrench::{ConeApprox, Space};
 use clampwise::{Error, Result};
 use nalgebra::{DVector, Point3, Vector3};
-use rayon::prelude::*;
-use serde_json::{json, Value};
+use serde_json::Value;
 
-use super::{LoadedPart, Outcome};
+use super::{frames_json, point_json, OneOrMany, Outcome};
 
 /// Arguments of `clampwise measure`.
 #[derive(clap::Args)]
 pub struct Args {
     /// The grasp document (`clampwise.grasp/1`, JSON). Not needed with `--batch`.
     grasp: Option<PathBuf>,
-    /// Which measure: ball, ball-k, nasty, task, axes, ellipsoid.
-    #[arg(long, default_value = "ball", value_parser = ["ball", "ball-k", "nasty", "task", "axes", "ellipsoid"])]
-    measure: String,
-    /// Force model: sum, max or groups (default: the document's, else sum).
-    #[arg(long, value_parser = ["sum", "max", "groups"])]
-    force_model: Option<String>,
+    /// Which measure.
+    #[arg(long, value_enum, default_value = "ball")]
+    measure: MeasureKind,
+    /// Force model (default: the document's, else sum).
+    #[arg(long, value_enum)]
+    force_model: Option<ForceModelName>,
     /// The part (URDF, STL, OBJ, or a planar profile .json/.dxf), overriding the
     /// document's `part`: its boundary for `nasty`, default torque references and ℓ.
     #[arg(long)]
@@ -59,8 +59,7 @@ pub struct Args {
 
 /// Runs `clampwise measure`.
 pub fn run(args: Args) -> Result<Outcome> {
-    let kind = MeasureKind::from_name(&args.measure)
-        .ok_or_else(|| Error::Usage(format!("unknown measure {:?}", args.measure)))?;
+    let kind = args.measure;
     if let Some(t) = args.tolerance {
         if !(0.0..1.0).contains(&t) {
             return Err(Error::Usage(format!(
@@ -75,7 +74,13 @@ pub fn run(args: Args) -> Result<Outcome> {
                 "give either a grasp document or --batch FILE, not both".into(),
             ));
         }
-        return run_batch(&args, kind, batch, cli_loads.as_deref());
+        let loads = cli_loads.as_deref();
+        return super::run_jsonl(batch, |doc, name, base| {
+            Ok((
+                evaluate(doc, name, base, &args, kind, loads)?,
+                Outcome::Success,
+            ))
+        });
     }
     let Some(path) = &args.grasp else {
         return Err(Error::Usage(
@@ -84,52 +89,18 @@ pub fn run(args: Args) -> Result<Outcome> {
     };
     let doc = GraspDoc::read(path)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let v = evaluate(&doc, path, &base, &args, kind, cli_loads.as_deref())?;
+    let v = super::json_object(&evaluate(
+        &doc,
+        path,
+        &base,
+        &args,
+        kind,
+        cli_loads.as_deref(),
+    )?)?;
     if args.json {
         super::print_json(&v)?;
     } else {
         print_human(&v);
-    }
-    Ok(Outcome::Success)
-}
-
-fn run_batch(
-    args: &Args,
-    kind: MeasureKind,
-    batch: &Path,
-    loads: Option<&[Vec<f64>]>,
-) -> Result<Outcome> {
-    let text = std::fs::read_to_string(batch).map_err(|e| Error::io(batch, e))?;
-    let base = batch.parent().map(Path::to_path_buf).unwrap_or_default();
-    let lines: Vec<(usize, &str)> = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| (i + 1, l))
-        .collect();
-    let results: Vec<Value> = lines
-        .par_iter()
-        .map(|&(n, line)| {
-            let name = PathBuf::from(format!("{}:{n}", batch.display()));
-            let r = GraspDoc::from_json(line, &name)
-                .and_then(|doc| evaluate(&doc, &name, &base, args, kind, loads));
-            match r {
-                Ok(mut v) => {
-                    v["line"] = json!(n);
-                    v
-                }
-                Err(e) => json!({"line": n, "error": e.to_string()}),
-            }
-        })
-        .collect();
-    let bad = results.iter().filter(|v| v.get("error").is_some()).count();
-    for v in &results {
-        let s = serde_json::to_string(v)
-            .map_err(|e| Error::Usage(format!("cannot serialize output: {e}")))?;
-        println!("{s}");
-    }
-    if bad > 0 {
-        eprintln!("{bad} of {} lines could not be measured", results.len());
     }
     Ok(Outcome::Success)
 }
@@ -198,6 +169,55 @@ fn vec3(v: &[f64]) -> Vector3<f64> {
     )
 }
 
+/// What `clampwise measure --json` prints.
+#[derive(serde::Serialize)]
+struct MeasureJson {
+    /// The measure's name.
+    measure: &'static str,
+    /// The force model's name.
+    force_model: &'static str,
+    /// The value (the lower bound when not exact).
+    value: f64,
+    /// Certified lower bound.
+    lower: f64,
+    /// Certified upper bound.
+    upper: f64,
+    /// Relative gap between the bounds.
+    gap: f64,
+    /// Whether the bounds meet.
+    exact: bool,
+    /// Force closure.
+    closure: bool,
+    /// Torque reference(s).
+    torque_reference: OneOrMany<Vec<f64>>,
+    /// Characteristic length(s).
+    characteristic_length: OneOrMany<f64>,
+    /// Friction discretization loss factor.
+    loss_factor: f64,
+    /// Points per friction cone.
+    cone_points: usize,
+    /// Cone discretization.
+    cone_approx: ConeApprox,
+    /// Iterations of the engine.
+    iterations: usize,
+    /// How the value was computed.
+    method: &'static str,
+    /// Dimension of the wrench space.
+    dim: usize,
+    /// Number of bodies.
+    bodies: usize,
+    /// Number of contacts.
+    contacts: usize,
+    /// Number of wrenches.
+    wrenches: usize,
+    /// The optimal torque reference point(s) of the ellipsoid measure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reference_point: Option<OneOrMany<Vec<f64>>>,
+    /// A direction separating 0 from the wrenches when not in closure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    separating_direction: Option<Vec<f64>>,
+}
+
 /// Measures one grasp document; `base` resolves its relative part path.
 fn evaluate(
     doc: &GraspDoc,
@@ -206,40 +226,10 @@ fn evaluate(
     args: &Args,
     kind: MeasureKind,
     cli_loads: Option<&[Vec<f64>]>,
-) -> Result<Value> {
-    let contacts = doc.to_contacts(file)?;
-    let part_path = match (&args.part, &doc.part) {
-        (Some(p), _) => Some(p.clone()),
-        (None, Some(p)) => Some(base.join(p)),
-        _ => None,
-    };
-    let loaded = match &part_path {
-        Some(p) => Some(LoadedPart::load(p, doc.space)?),
-        None => None,
-    };
-    let defaults: Option<Vec<BodyFrame>> = loaded.as_ref().map(LoadedPart::frames);
-    let frames = doc.frames(defaults.as_deref());
-    let friction = doc.friction();
-    let sys = WrenchSystem::new(doc.space, &contacts, &frames, &friction)
-        .map_err(|e| Error::input(file, "contacts", e.to_string()))?;
-    let model_name = match args.force_model.as_deref() {
-        Some("max") => ForceModelName::Max,
-        Some("groups") => ForceModelName::Groups,
-        Some(_) => ForceModelName::Sum,
-        None => doc.force_model.unwrap_or(ForceModelName::Sum),
-    };
-    let model = match model_name {
-        ForceModelName::Sum => ForceModel::Sum,
-        ForceModelName::Max => ForceModel::Max,
-        ForceModelName::Groups => ForceModel::Groups(doc.groups.clone().ok_or_else(|| {
-            Error::input(
-                file,
-                "groups",
-                "force model groups needs `groups` in the document",
-            )
-            .with_hint("add \"groups\": [[0, 1], [2, 3]] (a partition of the contact indices)")
-        })?),
-    };
+) -> Result<MeasureJson> {
+    let g = Grasp::load(doc, file, base, args.part.as_deref())?;
+    let (sys, frames, friction, loaded) = (&g.system, &g.frames, &g.friction, &g.part);
+    let model = ForceModel::of_grasp(doc, file, args.force_model)?;
     let b = doc.space.block_dim();
     let k = sys.bodies;
     let mut opts = MeasureOptions {
@@ -252,7 +242,7 @@ fn evaluate(
     };
     if kind == MeasureKind::Nasty {
         opts.boundary = Some(match &loaded {
-            Some(LoadedPart::Bodies(bs)) => {
+            Some(GraspPart::Bodies(bs)) => {
                 if bs.len() < k {
                     return Err(Error::input(
                         file,
@@ -264,7 +254,7 @@ fn evaluate(
                     .map(|i| mesh_boundary_wrenches(&bs[i].mesh, i, k, &frames[i]))
                     .collect()
             }
-            Some(LoadedPart::Profile(poly)) => {
+            Some(GraspPart::Profile(poly)) => {
                 vec![polygon_boundary_wrenches(poly, 0, k, &frames[0])]
             }
             None => {
@@ -339,65 +329,48 @@ fn evaluate(
         }
         opts.loads = Some(loads);
     }
-    let r = measure::measure(kind, &sys, &opts).map_err(|e| match e {
+    let r = measure::measure(kind, sys, &opts).map_err(|e| match e {
         measure::MeasureError::Solver { .. } => Error::Numeric {
             routine: "measure",
             message: e.to_string(),
         },
         other => Error::input(file, "", other.to_string()),
     })?;
-    let pt = |p: &Point3<f64>| -> Vec<f64> {
-        if doc.space == Space::Planar {
-            vec![p.x, p.y]
-        } else {
-            vec![p.x, p.y, p.z]
-        }
-    };
-    let refs: Vec<Vec<f64>> = frames.iter().map(|f| pt(&f.torque_reference)).collect();
-    let lens: Vec<f64> = frames.iter().map(|f| f.characteristic_length).collect();
-    let one_or_many = |v: Vec<Value>| {
-        if v.len() == 1 {
-            v[0].clone()
-        } else {
-            Value::Array(v)
-        }
-    };
-    let mut out = json!({
-        "measure": kind.name(),
-        "force_model": r.force_model,
-        "value": r.bounds.value,
-        "lower": r.bounds.lower,
-        "upper": r.bounds.upper,
-        "gap": r.bounds.rel_gap(),
-        "exact": r.bounds.exact,
-        "closure": r.closure,
-        "torque_reference": one_or_many(refs.iter().map(|p| json!(p)).collect()),
-        "characteristic_length": one_or_many(lens.iter().map(|l| json!(l)).collect()),
-        "loss_factor": sys.loss_factor,
-        "cone_points": friction.cone_points,
-        "cone_approx": friction.approx,
-        "iterations": r.bounds.iterations,
-        "method": r.bounds.method,
-        "dim": sys.dim,
-        "bodies": sys.bodies,
-        "contacts": sys.contacts.len(),
-        "wrenches": sys.len(),
+    let (torque_reference, characteristic_length) = frames_json(doc.space, frames);
+    let reference_point = r.reference_offset.as_ref().map(|off| {
+        OneOrMany::of(
+            off.iter()
+                .zip(frames)
+                .map(|(c, f)| {
+                    let cc = vec3(c) * f.characteristic_length;
+                    point_json(doc.space, &(f.torque_reference + cc))
+                })
+                .collect(),
+        )
     });
-    if let Some(off) = &r.reference_offset {
-        let pts: Vec<Value> = off
-            .iter()
-            .zip(&frames)
-            .map(|(c, f)| {
-                let cc = vec3(c) * f.characteristic_length;
-                json!(pt(&(f.torque_reference + cc)))
-            })
-            .collect();
-        out["reference_point"] = one_or_many(pts);
-    }
-    if let Some(s) = &r.separating {
-        out["separating_direction"] = json!(s.as_slice());
-    }
-    Ok(out)
+    Ok(MeasureJson {
+        measure: kind.name(),
+        force_model: r.force_model,
+        value: r.bounds.value,
+        lower: r.bounds.lower,
+        upper: r.bounds.upper,
+        gap: r.bounds.rel_gap(),
+        exact: r.bounds.exact,
+        closure: r.closure,
+        torque_reference,
+        characteristic_length,
+        loss_factor: sys.loss_factor,
+        cone_points: friction.cone_points,
+        cone_approx: friction.approx,
+        iterations: r.bounds.iterations,
+        method: r.bounds.method,
+        dim: sys.dim,
+        bodies: sys.bodies,
+        contacts: sys.contacts.len(),
+        wrenches: sys.len(),
+        reference_point,
+        separating_direction: r.separating.as_ref().map(|s| s.as_slice().to_vec()),
+    })
 }
 
 fn print_human(v: &Value) {

@@ -109,51 +109,121 @@ pub fn print_text(text: &str) -> Result<()> {
     }
 }
 
-/// The part a grasp document refers to: 3-D bodies, or a planar profile.
-pub(crate) enum LoadedPart {
-    /// Bodies of a URDF, STL or OBJ file.
-    Bodies(Vec<clampwise::part::Body>),
-    /// A planar profile (polygon JSON or DXF).
-    Profile(clampwise::part::Polygon),
+/// One value for a one-body grasp, else one per body (how `--json` prints torque
+/// references and characteristic lengths).
+#[derive(serde::Serialize)]
+#[serde(untagged)]
+pub enum OneOrMany<T> {
+    /// The single body's value.
+    One(T),
+    /// One value per body.
+    Many(Vec<T>),
 }
 
-impl LoadedPart {
-    /// Loads the part of a grasp in `space`: a profile for planar grasps, bodies for
-    /// spatial ones; the other pairings are input errors naming the file.
-    pub(crate) fn load(
-        path: &std::path::Path,
-        space: clampwise::wrench::Space,
-    ) -> clampwise::Result<LoadedPart> {
-        use clampwise::part;
-        use clampwise::wrench::Space;
-        use clampwise::Error;
-        let ext = part::load::extension(path);
-        let profile = ext == "json" || ext == "dxf";
-        match (space, profile) {
-            (Space::Planar, true) => Ok(LoadedPart::Profile(part::load_profile(path)?)),
-            (Space::Spatial, false) => Ok(LoadedPart::Bodies(
-                part::load(path, &part::LoadOptions::default())?.bodies,
-            )),
-            (Space::Planar, false) => {
-                Err(
-                    Error::input(path, "", "a planar grasp needs a planar profile")
-                        .with_hint("give a profile (.json or .dxf) as the part of a planar grasp"),
-                )
-            }
-            (Space::Spatial, true) => {
-                Err(Error::input(path, "", "a spatial grasp needs a 3-D part")
-                    .with_hint("give a URDF, STL or OBJ file as the part of a spatial grasp"))
-            }
+impl<T> OneOrMany<T> {
+    /// `One` for a single value, else `Many`.
+    pub fn of(mut values: Vec<T>) -> Self {
+        if values.len() == 1 {
+            OneOrMany::One(values.remove(0))
+        } else {
+            OneOrMany::Many(values)
         }
     }
+}
 
-    /// The default body frames: centre of mass and characteristic length of each body,
-    /// or the profile's centroid and its largest vertex distance.
-    pub(crate) fn frames(&self) -> Vec<clampwise::wrench::BodyFrame> {
-        use clampwise::wrench::BodyFrame;
-        match self {
-            LoadedPart::Bodies(bs) => bs.iter().map(BodyFrame::of_body).collect(),
-            LoadedPart::Profile(poly) => vec![BodyFrame::of_polygon(poly)],
-        }
+/// The torque references (planar `[x, y]`, spatial `[x, y, z]`) and characteristic
+/// lengths of `frames`, one value each for a single body.
+pub fn frames_json(
+    space: clampwise::wrench::Space,
+    frames: &[clampwise::wrench::BodyFrame],
+) -> (OneOrMany<Vec<f64>>, OneOrMany<f64>) {
+    let refs = frames
+        .iter()
+        .map(|f| point_json(space, &f.torque_reference))
+        .collect();
+    let lens = frames.iter().map(|f| f.characteristic_length).collect();
+    (OneOrMany::of(refs), OneOrMany::of(lens))
+}
+
+/// A point as printed: `[x, y]` for planar grasps, `[x, y, z]` for spatial ones.
+pub fn point_json(space: clampwise::wrench::Space, p: &nalgebra::Point3<f64>) -> Vec<f64> {
+    match space {
+        clampwise::wrench::Space::Planar => vec![p.x, p.y],
+        clampwise::wrench::Space::Spatial => vec![p.x, p.y, p.z],
     }
+}
+
+/// A typed `--json` output as a JSON object (keys in sorted order, as `--json` prints).
+pub fn json_object<T: serde::Serialize>(value: &T) -> Result<serde_json::Value> {
+    serde_json::to_value(value)
+        .map_err(|e| clampwise::Error::Usage(format!("cannot serialize output: {e}")))
+}
+
+/// Evaluates every grasp document of a JSON-lines file (`--batch FILE.jsonl`, one document
+/// per non-blank line) in parallel with `evaluate(doc, name, base)`, where `name` is
+/// `FILE:LINE` and `base` the file's folder. Prints one JSON object per line, in order, with
+/// its `"line"` number; a bad line prints `{"line": n, "error": "..."}` and is reported on
+/// stderr. Exit: 2 when any line was bad, else 1 when any evaluation found no solution,
+/// else 0.
+pub fn run_jsonl<T, F>(batch: &std::path::Path, evaluate: F) -> Result<Outcome>
+where
+    T: serde::Serialize,
+    F: Fn(&clampwise::doc::GraspDoc, &std::path::Path, &std::path::Path) -> Result<(T, Outcome)>
+        + Sync,
+{
+    use rayon::prelude::*;
+    use serde_json::{json, Value};
+    let text = std::fs::read_to_string(batch).map_err(|e| clampwise::Error::io(batch, e))?;
+    let base = batch.parent().unwrap_or(std::path::Path::new("."));
+    let lines: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| (i + 1, l))
+        .collect();
+    let results: Vec<(usize, Result<(Value, Outcome)>)> = lines
+        .par_iter()
+        .map(|&(n, line)| {
+            let name = std::path::PathBuf::from(format!("{}:{n}", batch.display()));
+            let r = clampwise::doc::GraspDoc::from_json(line, &name)
+                .and_then(|doc| evaluate(&doc, &name, base))
+                .and_then(|(v, o)| Ok((json_object(&v)?, o)));
+            (n, r)
+        })
+        .collect();
+    let mut bad = 0;
+    let mut open = false;
+    let mut out = String::new();
+    for (n, r) in &results {
+        let v = match r {
+            Ok((v, outcome)) => {
+                open |= matches!(outcome, Outcome::NoSolution);
+                let mut v = v.clone();
+                v["line"] = json!(n);
+                v
+            }
+            Err(e) => {
+                bad += 1;
+                eprintln!("{e}");
+                json!({"line": n, "error": e.to_string()})
+            }
+        };
+        let s = serde_json::to_string(&v)
+            .map_err(|e| clampwise::Error::Usage(format!("cannot serialize output: {e}")))?;
+        out.push_str(&s);
+        out.push('\n');
+    }
+    print_text(&out)?;
+    if bad > 0 {
+        return Err(clampwise::Error::Usage(format!(
+            "{}: {bad} of {} lines could not be evaluated (see their \"error\" objects)",
+            batch.display(),
+            results.len()
+        )));
+    }
+    Ok(if open {
+        Outcome::NoSolution
+    } else {
+        Outcome::Success
+    })
 }

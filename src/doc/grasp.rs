@@ -119,7 +119,9 @@ pub enum ModelName {
 }
 
 /// Force model names (§2.1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ForceModelName {
     /// χ_con: total force ≤ 1.

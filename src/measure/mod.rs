@@ -42,6 +42,7 @@ pub mod ellipsoid;
 pub mod engine;
 pub mod forces;
 pub mod hull;
+mod named;
 pub mod polytope;
 
 use nalgebra::DVector;
@@ -222,7 +223,7 @@ pub struct EngineResult {
 }
 
 /// Which measure to compute.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum MeasureKind {
     /// Residual radius (§2.1.1).
     Ball,

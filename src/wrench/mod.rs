@@ -34,6 +34,7 @@
 
 pub mod bisense;
 pub mod closure;
+pub mod grasp;
 
 use nalgebra::{DVector, Point3, Vector3};
 

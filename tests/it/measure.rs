@@ -984,7 +984,12 @@ fn cli_batch_keeps_order_and_reports_bad_lines() {
     );
     std::fs::write(&b, text).unwrap();
     let o = clampwise(&["measure", "--batch", b.to_str().unwrap()], None);
-    assert_eq!(o.status.code(), Some(0), "{}", crate::common::stderr(&o));
+    // Bad lines make the run exit 2, as in `closure --batch`; each is reported on stderr.
+    assert_eq!(o.status.code(), Some(2), "{}", crate::common::stderr(&o));
+    let err = crate::common::stderr(&o);
+    assert!(err.contains("many.jsonl:2:"), "{err}");
+    assert!(err.contains("many.jsonl:3:"), "{err}");
+    assert!(err.contains("2 of 4 lines could not be evaluated"), "{err}");
     let lines: Vec<serde_json::Value> = stdout(&o)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -1015,4 +1020,27 @@ fn cli_bad_input_is_exit_2_with_the_place() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(crate::common::stderr(&o).contains("loads[0]"));
+}
+
+#[test]
+fn cli_unknown_measure_or_force_model_names_are_usage_errors() {
+    // Regression: `measure --force-model` once fell back to `sum` for any other string;
+    // the names are now the library's enums, checked by the parser (exit 2, the choices).
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("square.json");
+    std::fs::write(&g, SQUARE_GRASP).unwrap();
+    let g = g.to_str().unwrap();
+    for args in [
+        vec!["measure", g, "--force-model", "summ"],
+        vec!["measure", g, "--measure", "balls"],
+        vec!["forces", g, "--wrench", "0,0,0", "--force-model", "summ"],
+    ] {
+        let o = clampwise(&args, None);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = crate::common::stderr(&o);
+        assert!(err.contains("possible values"), "{args:?}: {err}");
+    }
+    let o = clampwise(&["measure", g, "--force-model", "max", "--json"], None);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(json_of(&o)["force_model"], "max");
 }

@@ -76,7 +76,7 @@ pub const TIE_TOL: f64 = 1e-12;
 pub const FILTER_SLACK: f64 = 1e-9;
 
 /// Finger force model (§2.1): which radius is reported as `rho`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum ForceModel {
     /// χ_con: total force at most 1; `ρ = cos(α_max / 2)`.
@@ -87,7 +87,7 @@ pub enum ForceModel {
 }
 
 /// Which algorithm computes the optimum.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     /// The `O(n² log n)` arrangement walk of Theorem 3.3.2.
