@@ -22,6 +22,31 @@ pub struct Args {
     json: bool,
 }
 
+/// What `clampwise grasp2 --json` prints.
+#[derive(serde::Serialize)]
+struct Grasp2Json<'a> {
+    /// The part file.
+    part: String,
+    /// Length unit of the coordinates.
+    units: &'static str,
+    /// Friction coefficient.
+    mu: f64,
+    /// Points per friction cone.
+    cone_points: usize,
+    /// Friction half-angle, degrees.
+    friction_angle_deg: f64,
+    /// Cone angle lost to the inscribed pyramids, degrees.
+    cone_loss_deg: f64,
+    /// Whether any pair admits a grasp.
+    found: bool,
+    /// Number of pairs.
+    count: usize,
+    /// The faces of the part.
+    faces: &'a [clampwise::synth::grasp2::Face],
+    /// The face pairs that admit a grasp.
+    pairs: &'a [clampwise::synth::grasp2::FacePair],
+}
+
 /// Runs `clampwise grasp2`.
 pub fn run(args: Args) -> Result<Outcome> {
     let assembly = clampwise::part::load(&args.part, &LoadOptions::default())?;
@@ -46,19 +71,19 @@ pub fn run(args: Args) -> Result<Outcome> {
             .with_hint("grasp2 works on convex polyhedra with planar faces")
     })?;
     if args.json {
-        let v = serde_json::json!({
-            "part": args.part.display().to_string(),
-            "units": "m",
-            "mu": args.mu,
-            "cone_points": args.cone_points,
-            "friction_angle_deg": res.friction_angle_deg,
-            "cone_loss_deg": res.cone_loss_deg,
-            "found": !res.pairs.is_empty(),
-            "count": res.pairs.len(),
-            "faces": res.faces,
-            "pairs": res.pairs,
-        });
-        super::print_json(&v)?;
+        let v = Grasp2Json {
+            part: args.part.display().to_string(),
+            units: "m",
+            mu: args.mu,
+            cone_points: args.cone_points,
+            friction_angle_deg: res.friction_angle_deg,
+            cone_loss_deg: res.cone_loss_deg,
+            found: !res.pairs.is_empty(),
+            count: res.pairs.len(),
+            faces: &res.faces,
+            pairs: &res.pairs,
+        };
+        super::print_json(&super::json_object(&v)?)?;
     } else if res.pairs.is_empty() {
         println!(
             "no pair of the {} faces admits a two-finger grasp with mu = {} (friction angle {:.3}°)",

@@ -24,6 +24,41 @@ pub struct Args {
     json: bool,
 }
 
+/// What `clampwise plan --json` prints.
+#[derive(serde::Serialize)]
+struct PlanJson<'a> {
+    /// `feasible` or `infeasible`.
+    status: &'static str,
+    /// Why not, when infeasible.
+    reason: &'a Option<String>,
+    /// The headline quality (0 without a layout).
+    quality: f64,
+    /// Its certified bounds.
+    quality_bounds: Option<[f64; 2]>,
+    /// The measure's name.
+    measure: &'static str,
+    /// Elements chosen.
+    elements: usize,
+    /// Parts of the job.
+    parts: usize,
+    /// Bodies of the assembly.
+    bodies: usize,
+    /// Candidates screened.
+    candidates: usize,
+    /// Candidates dropped for interference.
+    dropped_interference: usize,
+    /// Dropped candidates by reason.
+    dropped: &'a std::collections::BTreeMap<String, usize>,
+    /// Twists the layout cannot stop.
+    twists: &'a [clampwise::doc::layout::Twist],
+    /// Warnings.
+    warnings: &'a [String],
+    /// Output files written, by name.
+    outputs: std::collections::BTreeMap<String, String>,
+    /// Seconds per stage.
+    timings: std::collections::BTreeMap<String, f64>,
+}
+
 /// Runs `clampwise plan`.
 pub fn run(args: Args) -> Result<Outcome> {
     let job = JobDoc::read(&args.job)?;
@@ -45,37 +80,27 @@ pub fn run(args: Args) -> Result<Outcome> {
     let q = p.layout.quality.as_ref();
     let dropped: usize = p.layout.dropped.values().sum();
     if args.json {
-        let outputs: serde_json::Map<String, serde_json::Value> = written
-            .iter()
-            .map(|w| {
-                (
-                    w.clone(),
-                    serde_json::Value::String(out.join(w).display().to_string()),
-                )
-            })
-            .collect();
-        let timings: serde_json::Map<String, serde_json::Value> = p
-            .timings
-            .iter()
-            .map(|(k, v)| (k.clone(), serde_json::json!(v)))
-            .collect();
-        super::print_json(&serde_json::json!({
-            "status": status_name(p.feasible),
-            "reason": p.layout.reason,
-            "quality": q.map_or(0.0, |q| q.value),
-            "quality_bounds": q.map(|q| [q.lower, q.upper]),
-            "measure": job.mechanics.measure.name(),
-            "elements": p.chosen.len(),
-            "parts": job.parts.len(),
-            "bodies": p.body_names.len(),
-            "candidates": p.layout.candidates,
-            "dropped_interference": dropped,
-            "dropped": p.layout.dropped,
-            "twists": p.layout.twists,
-            "warnings": p.layout.warnings,
-            "outputs": outputs,
-            "timings": timings,
-        }))?;
+        let v = PlanJson {
+            status: status_name(p.feasible),
+            reason: &p.layout.reason,
+            quality: q.map_or(0.0, |q| q.value),
+            quality_bounds: q.map(|q| [q.lower, q.upper]),
+            measure: job.mechanics.measure.name(),
+            elements: p.chosen.len(),
+            parts: job.parts.len(),
+            bodies: p.body_names.len(),
+            candidates: p.layout.candidates,
+            dropped_interference: dropped,
+            dropped: &p.layout.dropped,
+            twists: &p.layout.twists,
+            warnings: &p.layout.warnings,
+            outputs: written
+                .iter()
+                .map(|w| (w.clone(), out.join(w).display().to_string()))
+                .collect(),
+            timings: p.timings.iter().cloned().collect(),
+        };
+        super::print_json(&super::json_object(&v)?)?;
     } else {
         println!(
             "{}: {} — {} element(s) on {} for {} part(s) ({} bodies)",

@@ -22,6 +22,19 @@ pub struct Args {
     json: bool,
 }
 
+/// What `clampwise report --json` prints.
+#[derive(serde::Serialize)]
+struct ReportJson {
+    /// The report written.
+    report: String,
+    /// Its size.
+    bytes: usize,
+    /// The layout's status.
+    status: clampwise::doc::layout::LayoutStatus,
+    /// The layout's headline quality.
+    quality: Option<f64>,
+}
+
 /// Runs `clampwise report`.
 pub fn run(args: Args) -> Result<Outcome> {
     if !args.layout.is_file() {
@@ -39,12 +52,12 @@ pub fn run(args: Args) -> Result<Outcome> {
     let text = html::render(&doc, &dir)?;
     clampwise::doc::common::write_atomic(&out, &text)?;
     if args.json {
-        super::print_json(&serde_json::json!({
-            "report": out.display().to_string(),
-            "bytes": text.len(),
-            "status": doc.status,
-            "quality": doc.quality.as_ref().map(|q| q.value),
-        }))?;
+        super::print_json(&super::json_object(&ReportJson {
+            report: out.display().to_string(),
+            bytes: text.len(),
+            status: doc.status,
+            quality: doc.quality.as_ref().map(|q| q.value),
+        })?)?;
     } else {
         println!(
             "wrote {} ({} bytes) from {}",
