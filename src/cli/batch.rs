@@ -139,28 +139,36 @@ pub fn run(args: Args) -> Result<Outcome> {
     let code = s.exit_code;
 
     if args.json {
-        super::print_json(&serde_json::json!({
-            "out": args.out.display().to_string(),
-            "shard": shard.to_string(),
-            "inputs": run.total_inputs,
-            "jobs": s.jobs,
-            "ok": s.ok,
-            "infeasible": s.infeasible,
-            "error": s.error,
-            "planned": run.planned(),
-            "resumed": run.resumed(),
-            "threads": run.threads,
-            "seconds": run.seconds,
-            "exit_code": code,
-            "summary": {
-                "csv": args.out.join("summary.csv").display().to_string(),
-                "json": args.out.join("summary.json").display().to_string(),
-                "index": args.out.join("index.html").display().to_string(),
+        let file = |name: &str| args.out.join(name).display().to_string();
+        super::print_json(&super::json_object(&BatchJson {
+            out: args.out.display().to_string(),
+            shard: shard.to_string(),
+            inputs: run.total_inputs,
+            jobs: s.jobs,
+            ok: s.ok,
+            infeasible: s.infeasible,
+            error: s.error,
+            planned: run.planned(),
+            resumed: run.resumed(),
+            threads: run.threads,
+            seconds: run.seconds,
+            exit_code: code,
+            summary: SummaryFiles {
+                csv: file("summary.csv"),
+                json: file("summary.json"),
+                index: file("index.html"),
             },
-            "failures": s.rows.iter().filter(|r| r.status == JobStatus::Error)
-                .map(|r| serde_json::json!({"input": r.input, "code": r.code, "message": r.message}))
-                .collect::<Vec<_>>(),
-        }))?;
+            failures: s
+                .rows
+                .iter()
+                .filter(|r| r.status == JobStatus::Error)
+                .map(|r| Failure {
+                    input: &r.input,
+                    code: r.code,
+                    message: &r.message,
+                })
+                .collect(),
+        })?)?;
     } else {
         println!(
             "batch {shard} of {} input(s): {} job(s), {} ok, {} infeasible, {} error(s); {} planned, {} resumed; {:.1} s on {} thread(s)",
@@ -187,21 +195,97 @@ pub fn run(args: Args) -> Result<Outcome> {
     outcome(code, &s.rows, &args.out)
 }
 
+/// What `clampwise batch --json` prints.
+#[derive(serde::Serialize)]
+struct BatchJson<'a> {
+    /// The output folder.
+    out: String,
+    /// The shard run, `I/N`.
+    shard: String,
+    /// Inputs found.
+    inputs: usize,
+    /// Jobs of this shard.
+    jobs: usize,
+    /// Jobs planned with a layout.
+    ok: usize,
+    /// Jobs without a solution.
+    infeasible: usize,
+    /// Jobs that failed.
+    error: usize,
+    /// Jobs planned in this run.
+    planned: usize,
+    /// Jobs resumed from an earlier run.
+    resumed: usize,
+    /// Worker threads.
+    threads: usize,
+    /// Wall-clock seconds.
+    seconds: f64,
+    /// The run's exit code.
+    exit_code: i32,
+    /// The summary files.
+    summary: SummaryFiles,
+    /// The failed jobs.
+    failures: Vec<Failure<'a>>,
+}
+
+/// The summary files of a batch run.
+#[derive(serde::Serialize)]
+struct SummaryFiles {
+    /// `summary.csv`.
+    csv: String,
+    /// `summary.json`.
+    json: String,
+    /// `index.html`.
+    index: String,
+}
+
+/// One failed job of a batch run.
+#[derive(serde::Serialize)]
+struct Failure<'a> {
+    /// The input.
+    input: &'a str,
+    /// Its exit code.
+    code: i32,
+    /// What went wrong.
+    message: &'a str,
+}
+
+/// What `clampwise batch --merge --json` prints.
+#[derive(serde::Serialize)]
+struct MergeJson {
+    /// The output folder.
+    out: String,
+    /// Shards merged.
+    shards: usize,
+    /// Jobs in all.
+    jobs: usize,
+    /// Jobs planned with a layout.
+    ok: usize,
+    /// Jobs without a solution.
+    infeasible: usize,
+    /// Jobs that failed.
+    error: usize,
+    /// Job folders copied.
+    copied: usize,
+    /// The merged run's exit code.
+    exit_code: i32,
+}
+
 /// `clampwise batch --merge SHARD_DIRS... -o OUTDIR`.
 fn run_merge(args: &Args) -> Result<Outcome> {
     let m = summary::merge(&args.inputs, &args.out)?;
     let s = &m.summary;
     if args.json {
-        super::print_json(&serde_json::json!({
-            "out": args.out.display().to_string(),
-            "shards": args.inputs.len(),
-            "jobs": s.jobs,
-            "ok": s.ok,
-            "infeasible": s.infeasible,
-            "error": s.error,
-            "copied": m.copied,
-            "exit_code": s.exit_code,
-        }))?;
+        super::print_json(&super::json_object(&MergeJson {
+            out: args.out.display().to_string(),
+            shards: args.inputs.len(),
+            jobs: s.jobs,
+            ok: s.ok,
+            infeasible: s.infeasible,
+            error: s.error,
+            copied: m.copied,
+            exit_code: s.exit_code,
+        })?)?;
     } else {
         println!(
             "merged {} shard(s): {} job(s), {} ok, {} infeasible, {} error(s); {} job folder(s) copied",

@@ -3,7 +3,7 @@
 //! only some of them).
 #![allow(dead_code)]
 
-use clampwise::part::primitive::{cuboid_between, hexahedron};
+use clampwise::part::primitive::cuboid_between;
 use clampwise::part::TriMesh;
 use nalgebra::Point3;
 
@@ -14,19 +14,37 @@ pub fn block(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
 }
 
 /// A wedge: bottom z = 0 over [0, l] × [0, w], top rising from z = h0 at x = 0 to
-/// z = h0 + l·tan(beta) at x = l (a box's topology).
+/// z = h0 + l·tan(beta) at x = l (a box's topology, corners listed around the bottom then
+/// the top; the triangulation the two-finger and gait tests were written against).
 pub fn wedge(l: f64, w: f64, h0: f64, beta: f64) -> TriMesh {
     let h1 = h0 + l * beta.tan();
-    hexahedron(std::array::from_fn(|i| {
-        let x = if i & 1 == 0 { 0.0 } else { l };
-        let y = if i & 2 == 0 { 0.0 } else { w };
-        let z = match (i & 4 == 0, i & 1 == 0) {
-            (true, _) => 0.0,
-            (false, true) => h0,
-            (false, false) => h1,
-        };
-        Point3::new(x, y, z)
-    }))
+    let v = |x: f64, y: f64, z: f64| Point3::new(x, y, z);
+    TriMesh {
+        vertices: vec![
+            v(0., 0., 0.),
+            v(l, 0., 0.),
+            v(l, w, 0.),
+            v(0., w, 0.),
+            v(0., 0., h0),
+            v(l, 0., h1),
+            v(l, w, h1),
+            v(0., w, h0),
+        ],
+        triangles: vec![
+            [0, 2, 1],
+            [0, 3, 2],
+            [4, 5, 6],
+            [4, 6, 7],
+            [0, 1, 5],
+            [0, 5, 4],
+            [1, 2, 6],
+            [1, 6, 5],
+            [2, 3, 7],
+            [2, 7, 6],
+            [3, 0, 4],
+            [3, 4, 7],
+        ],
+    }
 }
 
 /// A binary-free ASCII STL of an axis-aligned box (mm).
