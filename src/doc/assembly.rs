@@ -10,10 +10,9 @@ use std::path::Path;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
 use super::job::{JobDoc, Pose};
-use super::kit::LengthUnit;
 use super::layout::{BodyInspection, PartInspection, ProfileInspection};
 use crate::error::{Error, Result};
-use crate::part::{Assembly, Body, GeometrySource, LoadOptions, Units};
+use crate::part::{Assembly, Body, GeometrySource, LoadOptions};
 use crate::wrench::Space;
 
 /// A job's parts as one assembly with its bookkeeping.
@@ -39,15 +38,6 @@ impl JobAssembly {
     /// The first body of part `part` (the body a part-level load or contact refers to).
     pub fn first_body(&self, part: usize) -> Option<usize> {
         self.part_bodies.get(part).and_then(|v| v.first().copied())
-    }
-}
-
-/// The part-file unit of a job length unit.
-pub fn units_of(u: LengthUnit) -> Units {
-    match u {
-        LengthUnit::Mm => Units::Millimetre,
-        LengthUnit::M => Units::Metre,
-        LengthUnit::In => Units::Inch,
     }
 }
 
@@ -89,7 +79,7 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
                 .collect(),
             // URDF lengths are metres by specification: no unit applies to them.
             units: (crate::part::load::extension(&src) != "urdf")
-                .then(|| units_of(spec.units.unwrap_or(job.mechanics.units))),
+                .then(|| spec.units.unwrap_or(job.mechanics.units)),
             ..LoadOptions::default()
         };
         let (asm, inspection) = if job.space() == Space::Planar {

@@ -13,7 +13,7 @@
 //! apart than `step`, which contain the exact swept area of a translation and, for the
 //! rotation, up to the chord error of `step`.
 
-use super::hull::convex_hull;
+use crate::part::hull::convex_hull;
 use nalgebra::{Rotation2, Vector2};
 use serde::Serialize;
 

@@ -127,7 +127,7 @@ pub fn refusal(part_mm: &[Vector2<f64>], config: &GripperConfig) -> Option<Refus
 /// turn in angular steps + the largest opening in linear steps); capped at
 /// [`MAX_STEP_BUDGET`].
 pub fn step_budget(part_mm: &[Vector2<f64>], config: &GripperConfig) -> u64 {
-    let n = super::hull::convex_hull(part_mm).len() as f64;
+    let n = crate::part::hull::convex_hull(part_mm).len() as f64;
     let turn = 360.0 / config.angular_step;
     let open = config.max_width / config.linear_step;
     let per = BUDGET_MOVES_PER_TRANSITION * (turn + open);

@@ -3,7 +3,6 @@
 pub mod clearance;
 pub mod diameter;
 pub mod feasibility;
-pub mod hull;
 pub mod interp;
 pub mod parallel_jaw;
 pub mod placement;

@@ -1,5 +1,51 @@
-//! Test shapes written as part files, shared by the integration tests and the fixture
-//! benchmark (`benches/fixture.rs` includes this file with `#[path]`).
+//! Test shapes, as meshes and written as part files, shared by the integration tests and
+//! the fixture benchmark (`benches/fixture.rs` includes this file with `#[path]`, and uses
+//! only some of them).
+#![allow(dead_code)]
+
+use clampwise::part::primitive::cuboid_between;
+use clampwise::part::TriMesh;
+use nalgebra::Point3;
+
+/// The axis-aligned box with corners `lo` and `hi` (its vertices are exactly these
+/// coordinates).
+pub fn block(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
+    cuboid_between(Point3::from(lo), Point3::from(hi))
+}
+
+/// A wedge: bottom z = 0 over [0, l] × [0, w], top rising from z = h0 at x = 0 to
+/// z = h0 + l·tan(beta) at x = l (a box's topology, corners listed around the bottom then
+/// the top; the triangulation the two-finger and gait tests were written against).
+pub fn wedge(l: f64, w: f64, h0: f64, beta: f64) -> TriMesh {
+    let h1 = h0 + l * beta.tan();
+    let v = |x: f64, y: f64, z: f64| Point3::new(x, y, z);
+    TriMesh {
+        vertices: vec![
+            v(0., 0., 0.),
+            v(l, 0., 0.),
+            v(l, w, 0.),
+            v(0., w, 0.),
+            v(0., 0., h0),
+            v(l, 0., h1),
+            v(l, w, h1),
+            v(0., w, h0),
+        ],
+        triangles: vec![
+            [0, 2, 1],
+            [0, 3, 2],
+            [4, 5, 6],
+            [4, 6, 7],
+            [0, 1, 5],
+            [0, 5, 4],
+            [1, 2, 6],
+            [1, 6, 5],
+            [2, 3, 7],
+            [2, 7, 6],
+            [3, 0, 4],
+            [3, 4, 7],
+        ],
+    }
+}
 
 /// A binary-free ASCII STL of an axis-aligned box (mm).
 pub fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
