@@ -14,7 +14,7 @@ use crate::{Error, Result};
 pub const JOB_EXTENSIONS: &[&str] = &["toml"];
 /// File extensions (lower case) that a folder expansion picks up as part files, planned with
 /// the template job.
-pub const PART_EXTENSIONS: &[&str] = &["urdf", "stl", "obj", "dxf"];
+pub const PART_EXTENSIONS: &[&str] = &["step", "stp", "urdf", "stl", "obj", "dxf"];
 /// Further part-file extensions accepted when named explicitly on the command line (the
 /// job document reads them too), but not picked up from folders.
 pub const EXPLICIT_PART_EXTENSIONS: &[&str] = &["gltf", "glb", "json"];

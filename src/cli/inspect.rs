@@ -9,7 +9,7 @@ use clampwise::{Error, Result};
 /// Arguments of `clampwise inspect`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The part: a URDF, STL or OBJ file (or a planar profile: polygon JSON or DXF).
+    /// The part: a STEP, URDF, STL or OBJ file (or a planar profile: polygon JSON or DXF).
     part: PathBuf,
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
@@ -30,6 +30,8 @@ pub struct Args {
     /// Latitude bands of tessellated spheres, pole to pole.
     #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u32).range(2..=4096))]
     rings: u32,
+    #[command(flatten)]
+    step: super::step_args::StepArgs,
 }
 
 fn parse_package_path(s: &str) -> std::result::Result<(String, PathBuf), String> {
@@ -77,6 +79,9 @@ struct InspectOut {
     bodies: Vec<BodyOut>,
     #[serde(skip_serializing_if = "Option::is_none")]
     profile: Option<ProfileOut>,
+    /// STEP files: schema, units, product tree, tolerance per body.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    step: Option<part::StepInfo>,
     warnings: Vec<String>,
 }
 
@@ -112,6 +117,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         },
         allow_open: args.allow_open,
         env: None,
+        step: args.step.options(),
     };
     if !args.part.exists() {
         return Err(Error::input(&args.part, "", "file not found"));
@@ -138,6 +144,7 @@ pub fn run(args: Args) -> Result<Outcome> {
                 centroid: [clean(p.centroid().x), clean(p.centroid().y)],
                 convex: p.is_convex(),
             }),
+            step: None,
             warnings: prof.warnings,
         }
     } else {
@@ -183,13 +190,18 @@ pub fn run(args: Args) -> Result<Outcome> {
             .collect();
         InspectOut {
             file: args.part.display().to_string(),
-            kind: if ext == "urdf" { "urdf" } else { "mesh" },
+            kind: match ext.as_str() {
+                "urdf" => "urdf",
+                "step" | "stp" => "step",
+                _ => "mesh",
+            },
             units: "m",
             input_units: loaded.input_units,
             input_units_defaulted: loaded.units_defaulted,
             tessellation: loaded.tessellation,
             bodies,
             profile: None,
+            step: loaded.step,
             warnings: loaded.assembly.warnings,
         }
     };
@@ -216,6 +228,9 @@ fn print_human(o: &InspectOut) {
             ""
         }
     );
+    if let Some(s) = &o.step {
+        print_step(s, &o.bodies);
+    }
     if let Some(p) = &o.profile {
         println!(
             "profile: {} vertices, area {:.6e} m², centroid ({:.6}, {:.6}) m, {}",
@@ -229,10 +244,12 @@ fn print_human(o: &InspectOut) {
             println!("  {i:>3}  {:>12.6}  {:>12.6}", v[0], v[1]);
         }
     } else {
-        println!(
-            "tessellation of primitives: {} segments, {} rings",
-            o.tessellation.segments, o.tessellation.rings
-        );
+        if o.step.is_none() {
+            println!(
+                "tessellation of primitives: {} segments, {} rings",
+                o.tessellation.segments, o.tessellation.rings
+            );
+        }
         println!(
             "{:<24} {:<9} {:>7} {:>7} {:>12} {:>30} {:>9} {:>6}",
             "body",
@@ -292,5 +309,45 @@ fn print_human(o: &InspectOut) {
         {
             println!("* centre of mass from <inertial>");
         }
+    }
+}
+
+/// The schema, units and product tree of a STEP file, with the chord tolerance of each body.
+fn print_step(s: &part::StepInfo, bodies: &[BodyOut]) {
+    println!("schema: {}", s.schema);
+    let units: Vec<String> = s
+        .units
+        .iter()
+        .map(|u| format!("{} (= {} m)", u.name, u.metres))
+        .collect();
+    println!("length units: {}", units.join(", "));
+    println!(
+        "{} solid(s), {} placed instance(s); product tree:",
+        s.solids,
+        s.bodies.len()
+    );
+    fn node(n: &part::step::ProductNode, depth: usize, s: &part::StepInfo, bodies: &[BodyOut]) {
+        let indent = "  ".repeat(depth + 1);
+        if n.name == n.product {
+            println!("{indent}{}", n.name);
+        } else {
+            println!("{indent}{} ({})", n.name, n.product);
+        }
+        for &i in &n.bodies {
+            if let (Some(b), Some(sb)) = (bodies.get(i), s.bodies.get(i)) {
+                println!(
+                    "{indent}  body {}: {}, chord {:.4} mm",
+                    b.name,
+                    sb.solid,
+                    sb.tolerance * 1e3
+                );
+            }
+        }
+        for c in &n.children {
+            node(c, depth + 1, s, bodies);
+        }
+    }
+    for r in &s.products {
+        node(r, 0, s, bodies);
     }
 }

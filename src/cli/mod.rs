@@ -17,6 +17,7 @@ mod reactive;
 mod report;
 mod schema;
 mod simulate;
+mod step_args;
 mod validate;
 
 /// What a command found: exit code 0 or 1. Errors (exit 2) are `Err`.

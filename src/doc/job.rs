@@ -127,9 +127,9 @@ pub struct JobInfo {
 pub struct PartSpec {
     /// Identifier, unique in the job (used by loads, contacts and the gripper).
     pub id: String,
-    /// Part file, relative to the job file: STL, OBJ, URDF (spatial jobs), or a polygon
-    /// JSON (`clampwise.polygon/1`) or DXF profile (planar jobs). A multi-link URDF gives one
-    /// body per link.
+    /// Part file, relative to the job file: STEP (`.step`/`.stp`), STL, OBJ, URDF (spatial
+    /// jobs), or a polygon JSON (`clampwise.polygon/1`) or DXF profile (planar jobs). A
+    /// multi-link URDF gives one body per link, a STEP assembly one body per placed solid.
     pub source: String,
     /// Pose of the part in the assembly frame (default: identity).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -144,6 +144,10 @@ pub struct PartSpec {
     /// `package://NAME/…` roots for URDF meshes: NAME → folder (relative to the job file).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub package_path: BTreeMap<String, String>,
+    /// Chord tolerance of a STEP part's tessellation, job units (default: min(0.05 mm,
+    /// 0.1 % of each body's bounding-box diagonal)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_tolerance: Option<f64>,
 }
 
 /// A pose: translation and roll–pitch–yaw (extrinsic x, y, z, as in URDF).
@@ -675,6 +679,9 @@ impl JobDoc {
             if let Some(m) = part.mass {
                 p.positive(&format!("{at}.mass"), m);
             }
+            if let Some(t) = part.step_tolerance {
+                p.positive(&format!("{at}.step_tolerance"), t);
+            }
             let ext = Path::new(&part.source)
                 .extension()
                 .map(|e| e.to_string_lossy().to_lowercase())
@@ -682,7 +689,7 @@ impl JobDoc {
             let kinds: &[&str] = if planar {
                 &["json", "dxf"]
             } else {
-                &["stl", "obj", "urdf", "gltf", "glb"]
+                &["step", "stp", "stl", "obj", "urdf", "gltf", "glb"]
             };
             if part.source.trim().is_empty() {
                 p.push(format!("{at}.source"), "is empty: name the part file");

@@ -155,6 +155,20 @@ pub fn repair(mesh: &TriMesh) -> (TriMesh, MeshReport) {
     (out, report)
 }
 
+/// Welds the vertices of `mesh` closer than `tol` (absolute), keeping every triangle (a
+/// triangle soup from a tessellator whose faces share edges becomes an indexed mesh).
+pub(crate) fn weld_mesh(mesh: &TriMesh, tol: f64) -> TriMesh {
+    let (vertices, remap) = weld(&mesh.vertices, tol);
+    TriMesh {
+        vertices,
+        triangles: mesh
+            .triangles
+            .iter()
+            .map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]])
+            .collect(),
+    }
+}
+
 /// Welds vertices closer than `tol` (grid hashing with neighbour cells). Returns the new
 /// vertex list and, for each input vertex, its index in it.
 fn weld(vertices: &[Point3<f64>], tol: f64) -> (Vec<Point3<f64>>, Vec<u32>) {

@@ -2,6 +2,8 @@
 //!
 //! - `.urdf`: every link with geometry becomes a body (see [`super::urdf`]); lengths are
 //!   metres, as URDF specifies.
+//! - `.step`, `.stp`: one body per placed solid instance of a STEP part or assembly, in
+//!   the units the file declares (see [`super::step`]).
 //! - `.stl`, `.obj`: one body. Bare mesh files carry no unit, so their unit is
 //!   [`LoadOptions::units`], **millimetres by default** (what CAD exports); `inspect` states
 //!   the unit used.
@@ -23,6 +25,7 @@ use super::mesh::TriMesh;
 use super::meshio;
 use super::primitive::Tessellation;
 use super::resolve::SearchEnv;
+use super::step::{StepInfo, StepOptions};
 use crate::{Error, Result};
 
 /// A length unit of an input file.
@@ -91,6 +94,8 @@ pub struct LoadOptions {
     pub allow_open: bool,
     /// `ROS_PACKAGE_PATH` / `AMENT_PREFIX_PATH`; `None` reads the process environment.
     pub env: Option<SearchEnv>,
+    /// Tessellation tolerance and budgets of STEP files.
+    pub step: StepOptions,
 }
 
 /// The default unit of bare mesh files (STL, OBJ) and of profiles that declare none.
@@ -107,9 +112,11 @@ pub struct Loaded {
     pub units_defaulted: bool,
     /// Tessellation of primitives.
     pub tessellation: Tessellation,
+    /// What a STEP file held beside its bodies (product tree, units, tolerances).
+    pub step: Option<StepInfo>,
 }
 
-/// Loads a part file (URDF, STL, OBJ) as an assembly of bodies in metres.
+/// Loads a part file (STEP, URDF, STL, OBJ) as an assembly of bodies in metres.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Assembly> {
     load_with_info(path, options).map(|l| l.assembly)
 }
@@ -119,13 +126,31 @@ pub fn load_with_info(path: &Path, options: &LoadOptions) -> Result<Loaded> {
     match extension(path).as_str() {
         "urdf" => super::urdf::load_urdf(path, options),
         "stl" | "obj" => load_mesh_file(path, options),
+        "step" | "stp" => load_step_file(path, options),
         other => Err(
             Error::input(path, "", format!("unknown part file type `.{other}`")).with_hint(
-                "parts are .urdf, .stl or .obj files; planar profiles are .json or .dxf",
+                "parts are .step, .stp, .urdf, .stl or .obj files; planar profiles are .json or .dxf",
             ),
         ),
     }
 }
+
+#[cfg(feature = "step")]
+fn load_step_file(path: &Path, options: &LoadOptions) -> Result<Loaded> {
+    if !path.is_file() {
+        return Err(Error::input(path, "", "STEP file not found"));
+    }
+    super::step::load_step(path, options)
+}
+
+#[cfg(not(feature = "step"))]
+fn load_step_file(path: &Path, _options: &LoadOptions) -> Result<Loaded> {
+    Err(Error::input(path, "", "this clampwise was built without STEP support")
+        .with_hint("build with the default features (the `step` feature), or convert the part to STL"))
+}
+
+/// File extensions (lower case) of STEP part files.
+pub const STEP_EXTENSIONS: &[&str] = &["step", "stp"];
 
 /// The lower-case extension of `path` (empty when it has none).
 pub fn extension(path: &Path) -> String {
@@ -253,6 +278,7 @@ fn load_mesh_file(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         input_units: units,
         units_defaulted: options.units.is_none(),
         tessellation: options.tessellation,
+        step: None,
     })
 }
 

@@ -1,4 +1,4 @@
-//! Parts and assemblies: URDF, STL, OBJ and planar profiles in; rigid bodies out.
+//! Parts and assemblies: STEP, URDF, STL, OBJ and planar profiles in; rigid bodies out.
 
 pub mod body;
 pub mod check;
@@ -11,6 +11,7 @@ pub mod primitive;
 pub mod profile;
 pub mod resolve;
 pub mod section;
+pub mod step;
 pub mod urdf;
 
 pub use body::{Assembly, Body, GeometrySource};
@@ -20,3 +21,4 @@ pub use polygon::{Polygon, PolygonError};
 pub use primitive::Tessellation;
 pub use profile::{load_profile, load_profile_or_section, read_profile, PolygonDoc, Profile};
 pub use section::Section;
+pub use step::{StepInfo, StepOptions};

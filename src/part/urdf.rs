@@ -382,6 +382,7 @@ pub(crate) fn load_urdf(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         input_units: Units::Metre,
         units_defaulted: false,
         tessellation: options.tessellation,
+        step: None,
     })
 }
 

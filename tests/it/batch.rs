@@ -1,7 +1,7 @@
 //! `clampwise batch`: a batch over 100+ generated parts with broken ones, `--resume`,
 //! shards and `--merge`, exit codes, usage errors.
 
-mod gen;
+pub(crate) mod gen;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -13,3 +13,5 @@ mod part;
 mod plan;
 mod report;
 mod shapes;
+#[cfg(feature = "step")]
+mod step;
