@@ -164,7 +164,13 @@ pub(crate) fn weld_mesh(mesh: &TriMesh, tol: f64) -> TriMesh {
         triangles: mesh
             .triangles
             .iter()
-            .map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]])
+            .map(|t| {
+                [
+                    remap[t[0] as usize],
+                    remap[t[1] as usize],
+                    remap[t[2] as usize],
+                ]
+            })
             .collect(),
     }
 }

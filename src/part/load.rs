@@ -145,8 +145,11 @@ fn load_step_file(path: &Path, options: &LoadOptions) -> Result<Loaded> {
 
 #[cfg(not(feature = "step"))]
 fn load_step_file(path: &Path, _options: &LoadOptions) -> Result<Loaded> {
-    Err(Error::input(path, "", "this clampwise was built without STEP support")
-        .with_hint("build with the default features (the `step` feature), or convert the part to STL"))
+    Err(
+        Error::input(path, "", "this clampwise was built without STEP support").with_hint(
+            "build with the default features (the `step` feature), or convert the part to STL",
+        ),
+    )
 }
 
 /// File extensions (lower case) of STEP part files.

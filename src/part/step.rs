@@ -181,7 +181,11 @@ mod load_impl {
             .map(|p| cache[&p.solid.id].mesh.triangles.len())
             .sum();
         if placed_triangles > step.max_triangles {
-            return Err(mesh::over_triangles(&g, placed_triangles, step.max_triangles));
+            return Err(mesh::over_triangles(
+                &g,
+                placed_triangles,
+                step.max_triangles,
+            ));
         }
         let mut assembly = Assembly::default();
         assembly.warnings.extend(structure.warnings);
@@ -191,7 +195,11 @@ mod load_impl {
             let t = &cache[&p.solid.id];
             let n = names.entry(p.name.clone()).or_insert(0);
             *n += 1;
-            let name = if *n == 1 { p.name.clone() } else { format!("{}~{}", p.name, n) };
+            let name = if *n == 1 {
+                p.name.clone()
+            } else {
+                format!("{}~{}", p.name, n)
+            };
             let body = make_body(
                 name,
                 path.to_path_buf(),
@@ -276,7 +284,11 @@ mod load_impl {
         let estimate = (coarse.triangles.len() as f64 * (coarse_tol / tol).max(1.0)) as usize;
         let so_far = budget.triangles.load(Ordering::Relaxed);
         if so_far + estimate > budget.max_triangles {
-            return Err(mesh::over_triangles(g, so_far + estimate, budget.max_triangles));
+            return Err(mesh::over_triangles(
+                g,
+                so_far + estimate,
+                budget.max_triangles,
+            ));
         }
         let mut tried = Vec::new();
         let mut t_m = tol_m;
@@ -288,7 +300,10 @@ mod load_impl {
                 triangles: raw.triangles,
             };
             if let Some(bad) = check::first_non_finite(&metres.vertices) {
-                return Err(g.error(solid.id, format!("tessellation gave a non-finite vertex ({})", bad.vertex)));
+                return Err(g.error(
+                    solid.id,
+                    format!("tessellation gave a non-finite vertex ({})", bad.vertex),
+                ));
             }
             let welded = check::weld_mesh(&metres, 0.1 * t_m);
             let (mesh_m, report) = check::repair(&welded);

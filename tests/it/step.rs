@@ -61,8 +61,7 @@ fn expected(file: &str) -> Expected {
 }
 
 fn load(file: &str) -> Loaded {
-    load_with_info(&data(file), &LoadOptions::default())
-        .unwrap_or_else(|e| panic!("{file}: {e}"))
+    load_with_info(&data(file), &LoadOptions::default()).unwrap_or_else(|e| panic!("{file}: {e}"))
 }
 
 /// Solid and instance counts, every body closed, the total volume within 0.5 % of the exact
@@ -75,7 +74,12 @@ fn check_sample(file: &str) -> Loaded {
     assert_eq!(l.assembly.bodies.len(), want.instances, "{file}: instances");
     for b in &l.assembly.bodies {
         assert!(b.watertight, "{file}: body {} is not closed", b.name);
-        assert!(b.volume > 0.0, "{file}: body {} volume {}", b.name, b.volume);
+        assert!(
+            b.volume > 0.0,
+            "{file}: body {} volume {}",
+            b.name,
+            b.volume
+        );
     }
     let total_mm3: f64 = l.assembly.bodies.iter().map(|b| b.volume).sum::<f64>() * 1e9;
     let rel = (total_mm3 - want.volume_mm3).abs() / want.volume_mm3;
@@ -138,7 +142,9 @@ fn step_dm1_inch_assembly_of_seven_instances() {
     let l = check_sample("dm1-id-214.stp");
     let info = l.step.as_ref().expect("info");
     assert!(
-        info.units.iter().any(|u| u.name == "inch" && (u.metres - 0.0254).abs() < 1e-12),
+        info.units
+            .iter()
+            .any(|u| u.name == "inch" && (u.metres - 0.0254).abs() < 1e-12),
         "{:?}",
         info.units
     );
@@ -197,7 +203,11 @@ for path in sys.argv[1:]:
         print(repr(p.Mass()))
         ex.Next()
 "#;
-    let o = Command::new("python3").arg("-c").arg(script).args(paths).output();
+    let o = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .args(paths)
+        .output();
     let text = o
         .as_ref()
         .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
@@ -286,7 +296,9 @@ fn step_inspect_prints_product_tree_and_units() {
             .len(),
         7
     );
-    let tol = v["step"]["bodies"][0]["tolerance"].as_f64().expect("tolerance");
+    let tol = v["step"]["bodies"][0]["tolerance"]
+        .as_f64()
+        .expect("tolerance");
     assert!(tol > 0.0 && tol <= 0.05e-3, "{tol}");
 }
 
@@ -295,7 +307,13 @@ fn step_tolerance_flag_is_used() {
     let f = data("red_cube_blue_cylinder.step");
     let run = |tol: &str| {
         let o = clampwise(
-            &["inspect", f.to_str().expect("utf-8"), "--json", "--step-tolerance", tol],
+            &[
+                "inspect",
+                f.to_str().expect("utf-8"),
+                "--json",
+                "--step-tolerance",
+                tol,
+            ],
             None,
         );
         assert!(o.status.success(), "{}", stderr(&o));
@@ -306,12 +324,18 @@ fn step_tolerance_flag_is_used() {
             .iter()
             .map(|b| b["faces"].as_u64().expect("faces"))
             .sum();
-        (v["step"]["bodies"][0]["tolerance"].as_f64().expect("tol"), faces)
+        (
+            v["step"]["bodies"][0]["tolerance"].as_f64().expect("tol"),
+            faces,
+        )
     };
     let (t_fine, n_fine) = run("0.002");
     let (t_coarse, n_coarse) = run("0.2");
     assert!((t_fine - 2e-6).abs() < 1e-12 && (t_coarse - 2e-4).abs() < 1e-12);
-    assert!(n_fine > n_coarse, "finer chord, more triangles: {n_fine} vs {n_coarse}");
+    assert!(
+        n_fine > n_coarse,
+        "finer chord, more triangles: {n_fine} vs {n_coarse}"
+    );
 }
 
 fn template_job(dir: &Path, source: &Path) -> PathBuf {
@@ -328,7 +352,10 @@ fn template_job(dir: &Path, source: &Path) -> PathBuf {
 /// said plainly), a layout naming every body of the file.
 #[test]
 fn step_plan_part_and_assembly_end_to_end() {
-    for (file, bodies) in [("io1-cm-214.stp", 1usize), ("red_cube_blue_cylinder.step", 2)] {
+    for (file, bodies) in [
+        ("io1-cm-214.stp", 1usize),
+        ("red_cube_blue_cylinder.step", 2),
+    ] {
         let dir = tempfile::tempdir().expect("temp");
         let job = template_job(dir.path(), &data(file));
         let out = dir.path().join("out");
@@ -343,7 +370,11 @@ fn step_plan_part_and_assembly_end_to_end() {
             None,
         );
         let code = o.status.code();
-        assert!(matches!(code, Some(0) | Some(1)), "{file}: {code:?} {}", stderr(&o));
+        assert!(
+            matches!(code, Some(0) | Some(1)),
+            "{file}: {code:?} {}",
+            stderr(&o)
+        );
         let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
         let layout: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(out.join("layout.json")).expect("layout.json"),
@@ -398,7 +429,10 @@ fn step_batch_over_folder_with_one_broken_file() {
     let csv = std::fs::read_to_string(out.join("summary.csv")).expect("summary.csv");
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     assert_eq!(rows.len(), 3, "{csv}");
-    let cut = rows.iter().find(|r| r.contains("cut.step")).expect("cut row");
+    let cut = rows
+        .iter()
+        .find(|r| r.contains("cut.step"))
+        .expect("cut row");
     let code = |r: &str| r.split(',').nth(3).map(str::to_string);
     assert_eq!(code(cut).as_deref(), Some("2"), "{cut}");
     assert!(cut.contains("truncated") && cut.contains("line "), "{cut}");
@@ -421,7 +455,11 @@ fn assert_rejected(path: &Path, extra: &[&str], place: &str, what: &str) {
     let took = t0.elapsed();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{}: {err}", path.display());
-    assert!(took < Duration::from_secs(10), "{}: took {took:?}", path.display());
+    assert!(
+        took < Duration::from_secs(10),
+        "{}: took {took:?}",
+        path.display()
+    );
     assert!(stdout(&o).is_empty(), "no partial output: {}", stdout(&o));
     let name = path.file_name().expect("name").to_string_lossy();
     assert!(err.contains(name.as_ref()), "names the file: {err}");
@@ -436,17 +474,27 @@ fn step_bad_inputs_exit_2_by_name_within_seconds() {
     let cube = "red_cube_blue_cylinder.step";
     let p = broken(d, "cut.step", cube, truncated);
     assert_rejected(&p, &[], "line ", "truncated");
-    let p = broken(d, "ifc.step", cube, |t| t.replace("AUTOMOTIVE_DESIGN", "IFC4"));
+    let p = broken(d, "ifc.step", cube, |t| {
+        t.replace("AUTOMOTIVE_DESIGN", "IFC4")
+    });
     assert_rejected(&p, &[], "FILE_SCHEMA", "IFC4");
     let p = broken(d, "dangling.step", cube, |t| {
-        t.replace("#54 = ADVANCED_FACE( '', ( #101, #102 ), #103", "#54 = ADVANCED_FACE( '', ( #101, #102 ), #99999")
+        t.replace(
+            "#54 = ADVANCED_FACE( '', ( #101, #102 ), #103",
+            "#54 = ADVANCED_FACE( '', ( #101, #102 ), #99999",
+        )
     });
     assert_rejected(&p, &[], "#54 ADVANCED_FACE (line 54)", "#99999");
-    let p = broken(d, "syntax.step", cube, |t| t.replacen("CARTESIAN_POINT( '', (", "CARTESIAN_POINT( '', ((", 1));
+    let p = broken(d, "syntax.step", cube, |t| {
+        t.replacen("CARTESIAN_POINT( '', (", "CARTESIAN_POINT( '', ((", 1)
+    });
     assert_rejected(&p, &[], "line ", "syntax error");
     // The cylinder's lower circle runs the wrong way: truck fills the whole surface.
     let p = broken(d, "mistrim.step", cube, |t| {
-        t.replace("#101 = FACE_OUTER_BOUND( '', #141, .T. );", "#101 = FACE_OUTER_BOUND( '', #141, .F. );")
+        t.replace(
+            "#101 = FACE_OUTER_BOUND( '', #141, .T. );",
+            "#101 = FACE_OUTER_BOUND( '', #141, .F. );",
+        )
     });
     assert_rejected(&p, &[], "#54 ADVANCED_FACE (line 54)", "mis-trimmed");
     let p = data(cube);

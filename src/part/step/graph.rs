@@ -189,8 +189,11 @@ fn schema_of(file: &Path, text: &str) -> Result<String> {
     let header_end = text.find("ENDSEC;").unwrap_or(text.len());
     let header = &text[..header_end];
     let Some(at) = header.find("FILE_SCHEMA") else {
-        return Err(Error::input(file, "HEADER", "no FILE_SCHEMA in the header")
-            .with_hint("a STEP part file names its schema, e.g. FILE_SCHEMA(('AUTOMOTIVE_DESIGN'))"));
+        return Err(
+            Error::input(file, "HEADER", "no FILE_SCHEMA in the header").with_hint(
+                "a STEP part file names its schema, e.g. FILE_SCHEMA(('AUTOMOTIVE_DESIGN'))",
+            ),
+        );
     };
     let line = header[..at].matches('\n').count() + 1;
     let rest = &header[at..];
@@ -219,8 +222,12 @@ impl Graph {
     pub fn parse(file: &Path, text: &str) -> Result<Graph> {
         let head = text.trim_start_matches('\u{feff}').trim_start();
         if !head.starts_with("ISO-10303-21;") {
-            return Err(Error::input(file, "line 1", "not a STEP file: it does not start with ISO-10303-21;")
-                .with_hint("give a STEP (ISO 10303-21) file exported from CAD"));
+            return Err(Error::input(
+                file,
+                "line 1",
+                "not a STEP file: it does not start with ISO-10303-21;",
+            )
+            .with_hint("give a STEP (ISO 10303-21) file exported from CAD"));
         }
         let (lines, last_line) = entity_lines(text);
         if !text.contains("END-ISO-10303-21;") {
@@ -297,8 +304,12 @@ impl Graph {
             }
         }
         let first = parser_message.lines().next().unwrap_or("").trim();
-        Error::input(file, "", format!("cannot be parsed as ISO 10303-21: {first}"))
-            .with_hint("the header or the section structure is damaged: export the file again")
+        Error::input(
+            file,
+            "",
+            format!("cannot be parsed as ISO 10303-21: {first}"),
+        )
+        .with_hint("the header or the section structure is damaged: export the file again")
     }
 
     /// Every `#N` that a parameter names must exist.
@@ -313,7 +324,10 @@ impl Graph {
             }
             if let Some(missing) = refs.iter().find(|n| !self.index.contains_key(n)) {
                 return Err(self
-                    .error(id, format!("refers to #{missing}, which is not in the file"))
+                    .error(
+                        id,
+                        format!("refers to #{missing}, which is not in the file"),
+                    )
                     .with_hint("the file is incomplete or corrupt: export it again"));
             }
         }
@@ -333,10 +347,7 @@ impl Graph {
 
     /// The parameters of the record `name` of entity `id` (simple or part of a complex one).
     pub fn part(&self, id: u64, name: &str) -> Option<&[Parameter]> {
-        self.records(id)
-            .iter()
-            .find(|r| r.name == name)
-            .map(params)
+        self.records(id).iter().find(|r| r.name == name).map(params)
     }
 
     /// The type name of entity `id`: `ADVANCED_FACE`, or `(A B C)` for a complex entity.
@@ -347,7 +358,10 @@ impl Graph {
             1 => r[0].name.clone(),
             _ => format!(
                 "({})",
-                r.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(" ")
+                r.iter()
+                    .map(|r| r.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" ")
             ),
         }
     }
@@ -408,20 +422,35 @@ mod tests {
     #[test]
     fn dangling_reference_is_named() {
         let bad = TINY.replace("VERTEX_POINT('',#1)", "VERTEX_POINT('',#7)");
-        let e = Graph::parse(Path::new("t.step"), &bad).err().expect("an error").to_string();
-        assert!(e.contains("#2 VERTEX_POINT (line 9)") && e.contains("#7"), "{e}");
+        let e = Graph::parse(Path::new("t.step"), &bad)
+            .err()
+            .expect("an error")
+            .to_string();
+        assert!(
+            e.contains("#2 VERTEX_POINT (line 9)") && e.contains("#7"),
+            "{e}"
+        );
     }
 
     #[test]
     fn truncated_and_wrong_schema_and_syntax() {
         let cut = &TINY[..TINY.find("#2=").unwrap() + 8];
-        let e = Graph::parse(Path::new("t.step"), cut).err().expect("an error").to_string();
+        let e = Graph::parse(Path::new("t.step"), cut)
+            .err()
+            .expect("an error")
+            .to_string();
         assert!(e.contains("truncated") && e.contains("#2"), "{e}");
         let ifc = TINY.replace("AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }", "IFC2X3");
-        let e = Graph::parse(Path::new("t.step"), &ifc).err().expect("an error").to_string();
+        let e = Graph::parse(Path::new("t.step"), &ifc)
+            .err()
+            .expect("an error")
+            .to_string();
         assert!(e.contains("line 5") && e.contains("IFC2X3"), "{e}");
         let syn = TINY.replace("(0.,1.,2.)", "(0.,1.,2.");
-        let e = Graph::parse(Path::new("t.step"), &syn).err().expect("an error").to_string();
+        let e = Graph::parse(Path::new("t.step"), &syn)
+            .err()
+            .expect("an error")
+            .to_string();
         assert!(e.contains("line 8") && e.contains("syntax error"), "{e}");
     }
 }

@@ -132,7 +132,10 @@ pub(crate) fn faces(table: &Table, g: &Graph, solid: &Solid) -> Result<Vec<Face>
                 return Err(g
                     .error(
                         face_entity,
-                        format!("{} of its {expected} boundary edges could not be read", expected.saturating_sub(got)),
+                        format!(
+                            "{} of its {expected} boundary edges could not be read",
+                            expected.saturating_sub(got)
+                        ),
                     )
                     .with_hint("repair the face's edges in CAD and export again"));
             }
@@ -216,10 +219,17 @@ fn tessellate_face(g: &Graph, face: &Face, tol: f64) -> Result<FaceMesh> {
     let f = &meshed.faces[0];
     let Some(poly) = &f.surface else {
         return Err(g
-            .error(face.id, "the face could not be tessellated: its boundary does not lie on its surface")
+            .error(
+                face.id,
+                "the face could not be tessellated: its boundary does not lie on its surface",
+            )
             .with_hint("repair the face's trimming curves in CAD and export again"));
     };
-    let vertices: Vec<Point3<f64>> = poly.positions().iter().map(|p| Point3::new(p.x, p.y, p.z)).collect();
+    let vertices: Vec<Point3<f64>> = poly
+        .positions()
+        .iter()
+        .map(|p| Point3::new(p.x, p.y, p.z))
+        .collect();
     let flip = !f.orientation ^ face.flip;
     let triangles: Vec<[u32; 3]> = poly
         .faces()
@@ -250,7 +260,10 @@ fn tessellate_face(g: &Graph, face: &Face, tol: f64) -> Result<FaceMesh> {
             )
             .with_hint("repair the face's trimming loops in CAD (or heal the model) and export again"));
     }
-    Ok(FaceMesh { vertices, triangles })
+    Ok(FaceMesh {
+        vertices,
+        triangles,
+    })
 }
 
 /// (vertices on the mesh boundary that are off the edge polylines, all mesh-boundary
@@ -334,20 +347,32 @@ fn off_boundary(
         }
         false
     };
-    let off = on_boundary.iter().filter(|&&i| !near(&reps[i as usize])).count();
+    let off = on_boundary
+        .iter()
+        .filter(|&&i| !near(&reps[i as usize]))
+        .count();
     (off, on_boundary.len())
 }
 
 /// Tessellates every face at chord `tol` (file units) in parallel, checking the budgets.
 /// Returns the solid's triangle soup (file units).
-pub(crate) fn tessellate(g: &Graph, faces: &[Face], tol: f64, budget: &Budget, count: bool) -> Result<TriMesh> {
+pub(crate) fn tessellate(
+    g: &Graph,
+    faces: &[Face],
+    tol: f64,
+    budget: &Budget,
+    count: bool,
+) -> Result<TriMesh> {
     let meshes: Vec<FaceMesh> = faces
         .par_iter()
         .map(|f| {
             budget.check_time(g, &g.place(f.id))?;
             let m = tessellate_face(g, f, tol)?;
             if count {
-                let total = budget.triangles.fetch_add(m.triangles.len(), Ordering::Relaxed) + m.triangles.len();
+                let total = budget
+                    .triangles
+                    .fetch_add(m.triangles.len(), Ordering::Relaxed)
+                    + m.triangles.len();
                 if total > budget.max_triangles {
                     return Err(over_triangles(g, total, budget.max_triangles));
                 }
@@ -362,7 +387,11 @@ pub(crate) fn tessellate(g: &Graph, faces: &[Face], tol: f64, budget: &Budget, c
     for m in meshes {
         let base = out.vertices.len() as u32;
         out.vertices.extend(m.vertices);
-        out.triangles.extend(m.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        out.triangles.extend(
+            m.triangles
+                .iter()
+                .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+        );
     }
     Ok(out)
 }

@@ -130,7 +130,11 @@ impl<'g> Resolver<'g> {
         // PDS → its definition (PD or NAUO).
         let mut pds_def = HashMap::new();
         for &id in g.ids("PRODUCT_DEFINITION_SHAPE") {
-            if let Some(def) = g.part(id, "PRODUCT_DEFINITION_SHAPE").and_then(|p| p.get(2)).and_then(as_ref) {
+            if let Some(def) = g
+                .part(id, "PRODUCT_DEFINITION_SHAPE")
+                .and_then(|p| p.get(2))
+                .and_then(as_ref)
+            {
                 pds_def.insert(id, def);
             }
         }
@@ -138,7 +142,8 @@ impl<'g> Resolver<'g> {
             let Some(p) = g.part(id, "SHAPE_DEFINITION_REPRESENTATION") else {
                 continue;
             };
-            if let (Some(pds), Some(rep)) = (p.first().and_then(as_ref), p.get(1).and_then(as_ref)) {
+            if let (Some(pds), Some(rep)) = (p.first().and_then(as_ref), p.get(1).and_then(as_ref))
+            {
                 if let Some(def) = pds_def.get(&pds) {
                     idx.shapes.entry(*def).or_default().push(rep);
                 }
@@ -149,7 +154,9 @@ impl<'g> Resolver<'g> {
             if g.records(id).len() != 1 {
                 continue;
             }
-            let p = g.part(id, "SHAPE_REPRESENTATION_RELATIONSHIP").unwrap_or(&[]);
+            let p = g
+                .part(id, "SHAPE_REPRESENTATION_RELATIONSHIP")
+                .unwrap_or(&[]);
             if let (Some(a), Some(b)) = (p.get(2).and_then(as_ref), p.get(3).and_then(as_ref)) {
                 idx.links.entry(a).or_default().push(b);
                 idx.links.entry(b).or_default().push(a);
@@ -157,13 +164,17 @@ impl<'g> Resolver<'g> {
         }
         for &id in g.ids("NEXT_ASSEMBLY_USAGE_OCCURRENCE") {
             let p = g.part(id, "NEXT_ASSEMBLY_USAGE_OCCURRENCE").unwrap_or(&[]);
-            if let (Some(parent), Some(child)) = (p.get(3).and_then(as_ref), p.get(4).and_then(as_ref)) {
+            if let (Some(parent), Some(child)) =
+                (p.get(3).and_then(as_ref), p.get(4).and_then(as_ref))
+            {
                 idx.children.entry(parent).or_default().push(id);
                 idx.is_child.insert(child);
             }
         }
         for &id in g.ids("CONTEXT_DEPENDENT_SHAPE_REPRESENTATION") {
-            let p = g.part(id, "CONTEXT_DEPENDENT_SHAPE_REPRESENTATION").unwrap_or(&[]);
+            let p = g
+                .part(id, "CONTEXT_DEPENDENT_SHAPE_REPRESENTATION")
+                .unwrap_or(&[]);
             if let (Some(rr), Some(pds)) = (p.first().and_then(as_ref), p.get(1).and_then(as_ref)) {
                 if let Some(nauo) = pds_def.get(&pds) {
                     idx.placements.insert(*nauo, rr);
@@ -191,7 +202,9 @@ impl<'g> Resolver<'g> {
             }
             let name = self.product_name(pd);
             let mut stack = vec![pd];
-            if let Some(node) = self.walk(pd, Isometry3::identity(), &name, &mut stack, &mut placed)? {
+            if let Some(node) =
+                self.walk(pd, Isometry3::identity(), &name, &mut stack, &mut placed)?
+            {
                 roots.push(node);
             }
         }
@@ -256,14 +269,25 @@ impl<'g> Resolver<'g> {
 
     fn product_name(&self, pd: u64) -> String {
         let g = self.g;
-        let formation = g.records(pd).first().and_then(|r| super::graph::params(r).get(2)).and_then(as_ref);
-        let product = formation
-            .and_then(|f| g.records(f).first().and_then(|r| super::graph::params(r).get(2)).and_then(as_ref));
+        let formation = g
+            .records(pd)
+            .first()
+            .and_then(|r| super::graph::params(r).get(2))
+            .and_then(as_ref);
+        let product = formation.and_then(|f| {
+            g.records(f)
+                .first()
+                .and_then(|r| super::graph::params(r).get(2))
+                .and_then(as_ref)
+        });
         product
             .and_then(|p| {
                 let prm = g.part(p, "PRODUCT")?;
                 let name = prm.get(1).and_then(as_str).filter(|s| !s.trim().is_empty());
-                let id = prm.first().and_then(as_str).filter(|s| !s.trim().is_empty());
+                let id = prm
+                    .first()
+                    .and_then(as_str)
+                    .filter(|s| !s.trim().is_empty());
                 name.or(id).map(|s| s.trim().to_string())
             })
             .unwrap_or_else(|| format!("product #{pd}"))
@@ -304,7 +328,10 @@ impl<'g> Resolver<'g> {
         } else {
             g.part(id, "REPRESENTATION")?
         };
-        Some((p.get(1).map(as_refs).unwrap_or_default(), p.get(2).and_then(as_ref)?))
+        Some((
+            p.get(1).map(as_refs).unwrap_or_default(),
+            p.get(2).and_then(as_ref)?,
+        ))
     }
 
     fn walk(
@@ -347,7 +374,9 @@ impl<'g> Resolver<'g> {
             }
         }
         for &nauo in self.idx.children.get(&pd).map(Vec::as_slice).unwrap_or(&[]) {
-            let p = g.part(nauo, "NEXT_ASSEMBLY_USAGE_OCCURRENCE").unwrap_or(&[]);
+            let p = g
+                .part(nauo, "NEXT_ASSEMBLY_USAGE_OCCURRENCE")
+                .unwrap_or(&[]);
             let Some(child) = p.get(4).and_then(as_ref) else {
                 continue;
             };
@@ -364,7 +393,11 @@ impl<'g> Resolver<'g> {
                 .map(str::to_string)
                 .unwrap_or_else(|| self.product_name(child));
             let local = self.occurrence_pose(nauo, pd, child)?;
-            let path = if stack.len() == 1 { inst } else { format!("{name}/{inst}") };
+            let path = if stack.len() == 1 {
+                inst
+            } else {
+                format!("{name}/{inst}")
+            };
             stack.push(child);
             let sub = self.walk(child, pose * local, &path, stack, placed)?;
             stack.pop();
@@ -390,7 +423,10 @@ impl<'g> Resolver<'g> {
     ) -> Result<()> {
         let g = self.g;
         if depth > MAX_ASSEMBLY_DEPTH {
-            return Err(g.error(rep, "mapped items nested too deeply (a representation maps itself?)"));
+            return Err(g.error(
+                rep,
+                "mapped items nested too deeply (a representation maps itself?)",
+            ));
         }
         if !seen.insert(rep) {
             return Ok(());
@@ -402,22 +438,43 @@ impl<'g> Resolver<'g> {
         for item in items {
             if SOLID_TYPES.iter().any(|t| g.part(item, t).is_some()) {
                 let shells = self.shells(item)?;
-                out.push((Solid { id: item, shells, metres }, pose));
+                out.push((
+                    Solid {
+                        id: item,
+                        shells,
+                        metres,
+                    },
+                    pose,
+                ));
             } else if let Some(p) = g.part(item, "MAPPED_ITEM") {
-                let (Some(map), Some(target)) = (p.get(1).and_then(as_ref), p.get(2).and_then(as_ref)) else {
-                    return Err(g.error(item, "a MAPPED_ITEM needs a REPRESENTATION_MAP and a target placement"));
+                let (Some(map), Some(target)) =
+                    (p.get(1).and_then(as_ref), p.get(2).and_then(as_ref))
+                else {
+                    return Err(g.error(
+                        item,
+                        "a MAPPED_ITEM needs a REPRESENTATION_MAP and a target placement",
+                    ));
                 };
                 let mp = g.part(map, "REPRESENTATION_MAP").ok_or_else(|| {
-                    g.error(item, format!("its mapping source #{map} is not a REPRESENTATION_MAP"))
+                    g.error(
+                        item,
+                        format!("its mapping source #{map} is not a REPRESENTATION_MAP"),
+                    )
                 })?;
-                let (Some(origin), Some(mapped)) = (mp.first().and_then(as_ref), mp.get(1).and_then(as_ref)) else {
-                    return Err(g.error(map, "a REPRESENTATION_MAP needs an origin and a representation"));
+                let (Some(origin), Some(mapped)) =
+                    (mp.first().and_then(as_ref), mp.get(1).and_then(as_ref))
+                else {
+                    return Err(g.error(
+                        map,
+                        "a REPRESENTATION_MAP needs an origin and a representation",
+                    ));
                 };
                 let mapped_metres = match self.rep(mapped) {
                     Some((_, c)) => self.length_unit(c, mapped)?.metres,
                     None => metres,
                 };
-                let t = self.placement(target, metres)? * self.placement(origin, mapped_metres)?.inverse();
+                let t = self.placement(target, metres)?
+                    * self.placement(origin, mapped_metres)?.inverse();
                 // A mapped representation may be placed several times: its own `seen`.
                 let mut sub_seen = BTreeSet::new();
                 self.collect(mapped, pose * t, &mut sub_seen, out, depth + 1)?;
@@ -447,20 +504,38 @@ impl<'g> Resolver<'g> {
                 .and_then(|q| q.get(1).and_then(as_ref))
                 .or_else(|| p.get(1).and_then(as_ref));
             let mut v: Vec<(u64, bool)> = outer.into_iter().map(|o| (o, true)).collect();
-            let voids = p.iter().rev().find(|q| !as_refs(q).is_empty()).map(as_refs).unwrap_or_default();
+            let voids = p
+                .iter()
+                .rev()
+                .find(|q| !as_refs(q).is_empty())
+                .map(as_refs)
+                .unwrap_or_default();
             v.extend(voids.into_iter().map(oriented));
             v
-        } else if let Some(p) = g.part(item, "MANIFOLD_SOLID_BREP").or_else(|| g.part(item, "FACETED_BREP")) {
-            p.get(1).and_then(as_ref).map(|o| vec![oriented(o)]).unwrap_or_default()
+        } else if let Some(p) = g
+            .part(item, "MANIFOLD_SOLID_BREP")
+            .or_else(|| g.part(item, "FACETED_BREP"))
+        {
+            p.get(1)
+                .and_then(as_ref)
+                .map(|o| vec![oriented(o)])
+                .unwrap_or_default()
         } else if let Some(p) = g.part(item, "SHELL_BASED_SURFACE_MODEL") {
-            p.get(1).map(as_refs).unwrap_or_default().into_iter().map(oriented).collect()
+            p.get(1)
+                .map(as_refs)
+                .unwrap_or_default()
+                .into_iter()
+                .map(oriented)
+                .collect()
         } else if g.part(item, "CLOSED_SHELL").is_some() {
             vec![(item, true)]
         } else {
             Vec::new()
         };
         if out.is_empty() {
-            return Err(g.error(item, "the solid names no shell").with_hint("export the part again"));
+            return Err(g
+                .error(item, "the solid names no shell")
+                .with_hint("export the part again"));
         }
         Ok(out)
     }
@@ -488,7 +563,10 @@ impl<'g> Resolver<'g> {
             return Ok(u.clone());
         }
         let g = self.g;
-        let units = g.part(ctx, "GLOBAL_UNIT_ASSIGNED_CONTEXT").and_then(|p| p.first()).map(as_refs);
+        let units = g
+            .part(ctx, "GLOBAL_UNIT_ASSIGNED_CONTEXT")
+            .and_then(|p| p.first())
+            .map(as_refs);
         let length = units
             .unwrap_or_default()
             .into_iter()
@@ -524,7 +602,8 @@ impl<'g> Resolver<'g> {
             }
             let f = match prefix {
                 None => 1.0,
-                Some(pre) => si_prefix(pre).ok_or_else(|| g.error(u, format!("unknown SI prefix .{pre}.")))?,
+                Some(pre) => si_prefix(pre)
+                    .ok_or_else(|| g.error(u, format!("unknown SI prefix .{pre}.")))?,
             };
             return Ok(StepUnit {
                 name: si_symbol(prefix.unwrap_or("")).to_string(),
@@ -532,9 +611,21 @@ impl<'g> Resolver<'g> {
             });
         }
         if let Some(p) = g.part(u, "CONVERSION_BASED_UNIT") {
-            let label = p.first().and_then(as_str).unwrap_or("unit").trim().to_lowercase();
-            let factor = p.get(1).and_then(as_ref).ok_or_else(|| g.error(u, "a conversion-based unit needs a conversion factor"))?;
-            let fp = g.records(factor).first().map(super::graph::params).unwrap_or(&[]);
+            let label = p
+                .first()
+                .and_then(as_str)
+                .unwrap_or("unit")
+                .trim()
+                .to_lowercase();
+            let factor = p
+                .get(1)
+                .and_then(as_ref)
+                .ok_or_else(|| g.error(u, "a conversion-based unit needs a conversion factor"))?;
+            let fp = g
+                .records(factor)
+                .first()
+                .map(super::graph::params)
+                .unwrap_or(&[]);
             let value = fp.first().and_then(as_real);
             let base = fp.get(1).and_then(as_ref);
             let (Some(value), Some(base)) = (value, base) else {
@@ -542,14 +633,25 @@ impl<'g> Resolver<'g> {
             };
             let b = self.unit(base, depth + 1)?;
             // Rounded to 15 significant digits: 2.54 cm is 0.0254 m, not 0.025400000000000002.
-            let metres: f64 = format!("{:.14e}", value * b.metres).parse().unwrap_or(value * b.metres);
+            let metres: f64 = format!("{:.14e}", value * b.metres)
+                .parse()
+                .unwrap_or(value * b.metres);
             if !(metres.is_finite() && metres > 0.0) {
-                return Err(g.error(factor, format!("conversion factor {value} is not a positive length")));
+                return Err(g.error(
+                    factor,
+                    format!("conversion factor {value} is not a positive length"),
+                ));
             }
-            return Ok(StepUnit { name: label, metres });
+            return Ok(StepUnit {
+                name: label,
+                metres,
+            });
         }
         Err(g
-            .error(u, "a length unit that is neither an SI_UNIT nor a CONVERSION_BASED_UNIT")
+            .error(
+                u,
+                "a length unit that is neither an SI_UNIT nor a CONVERSION_BASED_UNIT",
+            )
             .with_hint("export the part in millimetres or inches"))
     }
 
@@ -579,7 +681,11 @@ impl<'g> Resolver<'g> {
         };
         let mut x = x0 - z * z.dot(&x0);
         if x.norm() < 1e-9 {
-            x = if z.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+            x = if z.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
             x -= z * z.dot(&x);
         }
         let x = x.normalize();
@@ -608,8 +714,12 @@ impl<'g> Resolver<'g> {
         let r = g
             .part(rr, "REPRESENTATION_RELATIONSHIP")
             .ok_or_else(|| g.error(rr, "expected a REPRESENTATION_RELATIONSHIP"))?;
-        let (Some(rep1), Some(rep2)) = (r.get(2).and_then(as_ref), r.get(3).and_then(as_ref)) else {
-            return Err(g.error(rr, "a representation relationship needs two representations"));
+        let (Some(rep1), Some(rep2)) = (r.get(2).and_then(as_ref), r.get(3).and_then(as_ref))
+        else {
+            return Err(g.error(
+                rr,
+                "a representation relationship needs two representations",
+            ));
         };
         let t = g
             .part(rr, "REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION")
@@ -620,13 +730,15 @@ impl<'g> Resolver<'g> {
             g.error(t, "only ITEM_DEFINED_TRANSFORMATION placements are read")
                 .with_hint("export the assembly with AXIS2_PLACEMENT_3D component placements")
         })?;
-        let (Some(item1), Some(item2)) = (idt.get(2).and_then(as_ref), idt.get(3).and_then(as_ref)) else {
+        let (Some(item1), Some(item2)) = (idt.get(2).and_then(as_ref), idt.get(3).and_then(as_ref))
+        else {
             return Err(g.error(t, "an item-defined transformation needs two placements"));
         };
         // rep_1 is the component's by the standard; some writers swap them.
         let child_reps = self.reps_of(child);
         let parent_reps = self.reps_of(parent);
-        let swapped = !child_reps.contains(&rep1) && (child_reps.contains(&rep2) || parent_reps.contains(&rep1));
+        let swapped = !child_reps.contains(&rep1)
+            && (child_reps.contains(&rep2) || parent_reps.contains(&rep1));
         let (child_item, child_rep, parent_item, parent_rep) = if swapped {
             (item2, rep2, item1, rep1)
         } else {
