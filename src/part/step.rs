@@ -170,9 +170,8 @@ mod load_impl {
         };
         let mut cache: BTreeMap<u64, Tessellated> = BTreeMap::new();
         for p in &structure.placed {
-            if !cache.contains_key(&p.solid.id) {
-                let t = tessellate_solid(&g, &table, &p.solid, options, &budget)?;
-                cache.insert(p.solid.id, t);
+            if let std::collections::btree_map::Entry::Vacant(e) = cache.entry(p.solid.id) {
+                e.insert(tessellate_solid(&g, &table, &p.solid, options, &budget)?);
             }
         }
         let placed_triangles: usize = structure

@@ -701,7 +701,7 @@ impl<'g> Resolver<'g> {
     fn occurrence_pose(&self, nauo: u64, parent: u64, child: u64) -> Result<Isometry3<f64>> {
         let g = self.g;
         let Some(&rr) = self.idx.placements.get(&nauo) else {
-            if self.reps_of(child).is_empty() && self.idx.children.get(&child).is_none() {
+            if self.reps_of(child).is_empty() && !self.idx.children.contains_key(&child) {
                 return Ok(Isometry3::identity());
             }
             self.warnings.borrow_mut().push(format!(
