@@ -80,6 +80,10 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
             // URDF lengths are metres by specification: no unit applies to them.
             units: (crate::part::load::extension(&src) != "urdf")
                 .then(|| spec.units.unwrap_or(job.mechanics.units)),
+            step: crate::part::StepOptions {
+                tolerance: spec.step_tolerance.map(|t| t * mpu),
+                ..Default::default()
+            },
             ..LoadOptions::default()
         };
         let (asm, inspection) = if job.space() == Space::Planar {

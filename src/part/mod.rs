@@ -1,4 +1,4 @@
-//! Parts and assemblies: URDF, STL, OBJ and planar profiles in; rigid bodies out.
+//! Parts and assemblies: STEP, URDF, STL, OBJ and planar profiles in; rigid bodies out.
 
 pub mod body;
 pub mod check;
@@ -14,6 +14,7 @@ pub mod profile;
 pub mod resolve;
 pub mod section;
 pub mod units;
+pub mod step;
 pub mod urdf;
 
 pub use body::{Assembly, Body, GeometrySource};
@@ -24,3 +25,4 @@ pub use primitive::Tessellation;
 pub use profile::{load_profile, load_profile_or_section, read_profile, PolygonDoc, Profile};
 pub use section::Section;
 pub use units::LengthUnit;
+pub use step::{StepInfo, StepOptions};

@@ -383,6 +383,7 @@ pub(crate) fn load_urdf(path: &Path, options: &LoadOptions) -> Result<Loaded> {
         input_units: LengthUnit::Metre,
         units_defaulted: false,
         tessellation: options.tessellation,
+        step: None,
     })
 }
 
