@@ -1462,9 +1462,9 @@ mod tests {
         for id in SECTION_IDS {
             assert!(a.contains(&format!("<section id=\"{id}\">")), "{id}");
         }
-        // layout.svg is not in the temp dir: the drawing is made from the layout.
-        assert!(a.contains("drawn from layout.json"));
-        assert!(a.contains("not found beside the layout"));
+        // The drawing is made from the layout; no file beside it is read.
+        assert!(a.contains("drawn from <code>layout.json</code>"));
+        assert!(a.contains("records no inspection figures"));
         assert!(a.contains("No gripper in this job"));
     }
 

@@ -15,10 +15,13 @@ const ROOT_ITEMS: [&str; 4] = ["error", "Error", "Result", "VERSION"];
 fn allowed() -> BTreeMap<&'static str, Vec<&'static str>> {
     let mut m = BTreeMap::new();
     m.insert("part", vec![]);
-    m.insert("wrench", vec!["part"]);
+    // `doc` and `part` are the first layer (files in, models out); the documents name
+    // wrench-space types (`Space`, `Contact`), so `doc` ↔ `wrench` is the one pair that
+    // goes both ways.
+    m.insert("wrench", vec!["part", "doc"]);
     m.insert("doc", vec!["part", "wrench"]);
-    m.insert("measure", vec!["part", "wrench"]);
-    m.insert("synth", vec!["part", "wrench", "measure"]);
+    m.insert("measure", vec!["part", "doc", "wrench"]);
+    m.insert("synth", vec!["part", "doc", "wrench", "measure"]);
     m.insert("gripper", vec!["part", "doc", "wrench"]);
     m.insert(
         "fixture",
