@@ -23,8 +23,8 @@ use super::mesh::TriMesh;
 use super::meshio;
 use super::primitive::Tessellation;
 use super::resolve::SearchEnv;
-use super::units::LengthUnit;
 use super::step::{StepInfo, StepOptions};
+use super::units::LengthUnit;
 use crate::{Error, Result};
 
 /// How to load a part file.

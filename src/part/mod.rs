@@ -13,8 +13,8 @@ pub mod primitive;
 pub mod profile;
 pub mod resolve;
 pub mod section;
-pub mod units;
 pub mod step;
+pub mod units;
 pub mod urdf;
 
 pub use body::{Assembly, Body, GeometrySource};
@@ -24,5 +24,5 @@ pub use polygon::{Polygon, PolygonError};
 pub use primitive::Tessellation;
 pub use profile::{load_profile, load_profile_or_section, read_profile, PolygonDoc, Profile};
 pub use section::Section;
-pub use units::LengthUnit;
 pub use step::{StepInfo, StepOptions};
+pub use units::LengthUnit;

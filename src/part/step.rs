@@ -132,8 +132,8 @@ mod load_impl {
     use crate::part::body::{Assembly, GeometrySource};
     use crate::part::check;
     use crate::part::load::{make_body, LoadOptions, Loaded, OPEN_HINT};
-    use crate::part::LengthUnit as Units;
     use crate::part::mesh::TriMesh;
+    use crate::part::LengthUnit as Units;
     use crate::{Error, Result};
 
     struct Tessellated {
