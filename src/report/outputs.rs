@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::doc::job::OutputFile;
-use crate::doc::layout::{LayoutDoc, LayoutStatus};
+use crate::doc::layout::LayoutDoc;
 use crate::{Error, Result};
 
 use super::usd::SceneMesh;
@@ -119,9 +119,4 @@ pub fn write_outputs(set: &OutputSet<'_>, out: &Path) -> Result<Vec<String>> {
     let mut names: Vec<String> = files.iter().map(|(n, _)| n.to_string()).collect();
     names.sort();
     Ok(names)
-}
-
-/// True when the layout says the plan succeeded.
-pub fn feasible(l: &LayoutDoc) -> bool {
-    l.status == LayoutStatus::Ok
 }
