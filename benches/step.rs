@@ -2,14 +2,18 @@
 //! fine pass, welding and checks) of each sample file in `tests/data/step/`, at the default
 //! chord tolerance.
 //!
-//! `cargo bench --bench step`.
+//! `cargo bench --bench step`. Every file is measured with flat sampling (ten samples of
+//! one load each, after a one-second warm-up): `as1-oc-214` takes about 1.5 s a load, and
+//! criterion's default linear sampling (1 + 2 + … + 10 loads) ran it for minutes. The
+//! median per file is in `target/criterion/step load + tessellation/FILE/new/estimates.json`
+//! (`median.point_estimate`, nanoseconds).
 
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
 
 use clampwise::part::{self, LoadOptions};
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 
 const FILES: &[&str] = &[
     "red_cube_blue_cylinder.step",
@@ -22,7 +26,10 @@ const FILES: &[&str] = &[
 
 fn loading(c: &mut Criterion) {
     let mut g = c.benchmark_group("step load + tessellation");
-    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
     for f in FILES {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("tests/data/step")
