@@ -34,6 +34,7 @@ fn main() {
             template: Some(g.template.clone()),
             shard: Shard::ALL,
             resume: false,
+            step_budget: Default::default(),
         };
         let t0 = Instant::now();
         let run = run_batch(&all, &opts, &|_| {}).expect("batch");

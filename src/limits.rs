@@ -70,6 +70,12 @@ pub const MAX_ABS_ANGLE_DEG: f64 = 3600.0;
 pub const MAX_SAMPLES: usize = 10_000;
 /// Largest number of elements of a `max-scale` goal or a `cover --size`.
 pub const MAX_ELEMENTS: usize = 1_000;
+/// Largest triangle budget of one STEP file (`--step-max-triangles`, a job part's
+/// `step_max_triangles`): about 1.5 GB of meshes; the default is 4 000 000.
+pub const MAX_STEP_TRIANGLES: usize = 20_000_000;
+/// Largest time budget of one STEP file, seconds (`--step-time-limit`, a job part's
+/// `step_time_limit`); the default is 60 s.
+pub const MAX_STEP_TIME_LIMIT_S: f64 = 3600.0;
 /// Largest dimension of a wrench set document (`dim`): 16 spatial bodies.
 pub const MAX_WRENCH_DIM: usize = 96;
 

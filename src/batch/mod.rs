@@ -59,6 +59,8 @@ pub struct BatchOptions {
     pub shard: Shard,
     /// Skip jobs whose stamp matches their inputs.
     pub resume: bool,
+    /// STEP budgets set on every job's parts (`--step-max-triangles`, `--step-time-limit`).
+    pub step_budget: crate::doc::job::StepBudgetOverride,
 }
 
 /// What happened to one job.
@@ -227,8 +229,9 @@ fn plan_job(
     input: &BatchInput,
     template: Option<&Template>,
     dir: &Path,
+    budget: &crate::doc::job::StepBudgetOverride,
 ) -> Result<(JobRow, Stamp)> {
-    let (job, file) = match (input.kind, template) {
+    let (mut job, file) = match (input.kind, template) {
         (InputKind::Job, _) => (JobDoc::read(&input.path)?, input.path.clone()),
         (InputKind::Part, Some(t)) => (t.job_for(&input.path, &input.name)?, t.path.clone()),
         (InputKind::Part, None) => {
@@ -238,6 +241,7 @@ fn plan_job(
             )))
         }
     };
+    budget.apply(&mut job);
     // A stale stamp must not survive a failed rerun.
     let _ = std::fs::remove_file(dir.join(STAMP_FILE));
     let p = plan(
@@ -339,6 +343,7 @@ pub fn run_job(
     template: Option<&Template>,
     out: &Path,
     resume: bool,
+    budget: &crate::doc::job::StepBudgetOverride,
 ) -> JobResult {
     let t0 = Instant::now();
     let dir = out.join(&input.name);
@@ -351,7 +356,7 @@ pub fn run_job(
             };
         }
     }
-    let result = catch_unwind(AssertUnwindSafe(|| plan_job(input, template, &dir)));
+    let result = catch_unwind(AssertUnwindSafe(|| plan_job(input, template, &dir, budget)));
     let row = match result {
         Ok(Ok((row, _))) => row,
         Ok(Err(e)) => JobRow::error(input, e.exit_code(), one_line(&e.to_string())),
@@ -417,7 +422,13 @@ pub fn run_batch(
     let results: Vec<JobResult> = pool.install(|| {
         mine.par_iter()
             .map(|input| {
-                let r = run_job(input, template.as_ref(), &opts.out, opts.resume);
+                let r = run_job(
+                    input,
+                    template.as_ref(),
+                    &opts.out,
+                    opts.resume,
+                    &opts.step_budget,
+                );
                 progress(&r);
                 r
             })

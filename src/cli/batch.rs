@@ -56,6 +56,8 @@ pub struct Args {
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    step: super::step_args::StepBudgetArgs,
 }
 
 /// The outcome for an exit code, with the failed rows as the error (exit 2 or 3).
@@ -101,6 +103,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         template: args.template.clone(),
         shard,
         resume: args.resume,
+        step_budget: args.step.overrides(),
     };
 
     let bar = ProgressBar::with_draw_target(Some(mine as u64), ProgressDrawTarget::stderr());

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Arguments of `clampwise grasp2`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The part: STL, OBJ or URDF of one convex body.
+    /// The part: STEP, STL, OBJ or URDF of one convex body.
     part: PathBuf,
     /// Coulomb friction coefficient μ (> 0).
     #[arg(long)]
@@ -20,6 +20,8 @@ pub struct Args {
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    step: super::step_args::StepArgs,
 }
 
 /// What `clampwise grasp2 --json` prints.
@@ -57,7 +59,13 @@ pub fn run(args: Args) -> Result<Outcome> {
         3,
         limits::MAX_CONE_POINTS,
     )?;
-    let assembly = clampwise::part::load(&args.part, &LoadOptions::default())?;
+    let assembly = clampwise::part::load(
+        &args.part,
+        &LoadOptions {
+            step: args.step.options(),
+            ..LoadOptions::default()
+        },
+    )?;
     let body = match assembly.bodies.as_slice() {
         [b] => b,
         [] => return Err(Error::input(&args.part, "", "the part has no bodies")),

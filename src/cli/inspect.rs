@@ -59,6 +59,9 @@ struct BodyOut {
     watertight: bool,
     mass: Option<f64>,
     pose: PoseOut,
+    /// Colour from the file (STEP presentation styles), RGB 0..1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    color: Option<[f64; 3]>,
     warnings: Vec<String>,
 }
 
@@ -184,6 +187,7 @@ pub fn run(args: Args) -> Result<Outcome> {
                         xyz: [clean(t.x), clean(t.y), clean(t.z)],
                         rpy: [clean(r), clean(p), clean(y)],
                     },
+                    color: b.color,
                     warnings: b.warnings.clone(),
                 }
             })
@@ -336,10 +340,13 @@ fn print_step(s: &part::StepInfo, bodies: &[BodyOut]) {
         for &i in &n.bodies {
             if let (Some(b), Some(sb)) = (bodies.get(i), s.bodies.get(i)) {
                 println!(
-                    "{indent}  body {}: {}, chord {:.4} mm",
+                    "{indent}  body {}: {}, chord {:.4} mm{}",
                     b.name,
                     sb.solid,
-                    sb.tolerance * 1e3
+                    sb.tolerance * 1e3,
+                    sb.color
+                        .map(|c| format!(", colour {}", clampwise::doc::layout::hex_color(&c)))
+                        .unwrap_or_default()
                 );
             }
         }

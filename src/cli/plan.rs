@@ -23,6 +23,8 @@ pub struct Args {
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    step: super::step_args::StepBudgetArgs,
 }
 
 /// What `clampwise plan --json` prints.
@@ -62,7 +64,8 @@ struct PlanJson<'a> {
 
 /// Runs `clampwise plan`.
 pub fn run(args: Args) -> Result<Outcome> {
-    let job = JobDoc::read(&args.job)?;
+    let mut job = JobDoc::read(&args.job)?;
+    args.step.overrides().apply(&mut job);
     let dir = args
         .job
         .parent()

@@ -68,6 +68,8 @@ pub struct Args {
     /// Height of the cross-section of a mesh part (m, part frame).
     #[arg(long, allow_negative_numbers = true)]
     section_z: Option<f64>,
+    #[command(flatten)]
+    step: super::step_args::StepArgs,
     /// Write the transition log as CSV.
     #[arg(long)]
     trace: Option<PathBuf>,
@@ -245,7 +247,11 @@ pub fn run(args: Args) -> Result<Outcome> {
         limits::flag_in_range("--offset (x, mm)", dx, -m, m)?;
         limits::flag_in_range("--offset (y, mm)", dy, -m, m)?;
     }
-    let part = clampwise::part::load_profile_or_section(&args.part, args.section_z)?;
+    let part = clampwise::part::load_profile_or_section_with(
+        &args.part,
+        args.section_z,
+        &args.step.options(),
+    )?;
     match args.gripper {
         GripperKind::ParallelJaw => {}
         other => return run_fingers(&args, &part, other),

@@ -49,6 +49,8 @@ pub struct Args {
     /// Height of the cross-section of a mesh part (m, part frame).
     #[arg(long, allow_negative_numbers = true)]
     section_z: Option<f64>,
+    #[command(flatten)]
+    step: super::step_args::StepArgs,
     /// Write the program's transition log (its LOG lines) as CSV.
     #[arg(long)]
     trace: Option<PathBuf>,
@@ -66,7 +68,11 @@ pub fn run(args: Args) -> Result<Outcome> {
         limits::flag_in_range("--pick (x, mm)", x, -m, m)?;
         limits::flag_in_range("--pick (y, mm)", y, -m, m)?;
     }
-    let part = clampwise::part::load_profile_or_section(&args.part, args.section_z)?;
+    let part = clampwise::part::load_profile_or_section_with(
+        &args.part,
+        args.section_z,
+        &args.step.options(),
+    )?;
     let part = if args.theta0 != 0.0 {
         let (s, c) = args.theta0.to_radians().sin_cos();
         let vs: Vec<Vector2<f64>> = part

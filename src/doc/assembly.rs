@@ -82,7 +82,17 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
                 .then(|| spec.units.unwrap_or(job.mechanics.units)),
             step: crate::part::StepOptions {
                 tolerance: spec.step_tolerance.map(|t| t * mpu),
-                ..Default::default()
+                max_triangles: spec
+                    .step_max_triangles
+                    .unwrap_or(crate::part::step::DEFAULT_MAX_TRIANGLES),
+                time_limit: spec
+                    .step_time_limit
+                    .filter(|t| t.is_finite() && *t > 0.0)
+                    .map_or(crate::part::step::DEFAULT_TIME_LIMIT, |t| {
+                        std::time::Duration::from_secs_f64(
+                            t.min(crate::limits::MAX_STEP_TIME_LIMIT_S),
+                        )
+                    }),
             },
             ..LoadOptions::default()
         };
@@ -123,6 +133,8 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
                     characteristic_length: cl,
                     watertight: true,
                     warnings: prof.warnings,
+                    color: None,
+                    components: Vec::new(),
                 }],
                 warnings: Vec::new(),
             };
@@ -142,6 +154,11 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
                 warnings: loaded.assembly.warnings.clone(),
             };
             (loaded.assembly, inspection)
+        };
+        let asm = if spec.rigid && asm.bodies.len() > 1 {
+            fasten(spec.id.clone(), asm)
+        } else {
+            asm
         };
         out.inspections.push(inspection);
         let iso = pose_of(spec.pose.as_ref(), mpu);
@@ -177,6 +194,66 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
     Ok(out)
 }
 
+/// The bodies of a part fastened into one rigid body named `name`: the meshes side by
+/// side (each closed, so volume and centre of mass add up), the mass when every body has
+/// one, the colour of the largest body, the warnings of all.
+fn fasten(name: String, asm: Assembly) -> Assembly {
+    let meshes: Vec<crate::part::TriMesh> = asm.bodies.iter().map(|b| b.mesh.clone()).collect();
+    let mesh = crate::part::TriMesh::merged(&meshes);
+    let first = &asm.bodies[0];
+    let mut files: Vec<std::path::PathBuf> = Vec::new();
+    for f in asm.bodies.iter().flat_map(|b| b.mesh_files.iter()) {
+        if !files.contains(f) {
+            files.push(f.clone());
+        }
+    }
+    let mut warnings: Vec<String> = asm
+        .bodies
+        .iter()
+        .flat_map(|b| b.warnings.iter().map(|w| format!("{}: {w}", b.name)))
+        .collect();
+    warnings.push(format!(
+        "{} bodies fastened into one rigid body (rigid = true): {}",
+        asm.bodies.len(),
+        asm.bodies
+            .iter()
+            .map(|b| b.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    let color = asm
+        .bodies
+        .iter()
+        .max_by(|a, b| a.volume.abs().total_cmp(&b.volume.abs()))
+        .and_then(|b| b.color);
+    let mass = asm.bodies.iter().map(|b| b.mass).sum::<Option<f64>>();
+    let mut body = crate::part::load::make_body(
+        name,
+        first.source.clone(),
+        files,
+        first.geometry,
+        mesh,
+        Isometry3::identity(),
+        asm.bodies.iter().all(|b| b.watertight),
+        warnings,
+    );
+    body.mass = mass;
+    body.color = color;
+    body.components = asm
+        .bodies
+        .iter()
+        .map(|b| crate::part::Component {
+            name: b.name.clone(),
+            triangles: b.mesh.triangles.len(),
+            color: b.color,
+        })
+        .collect();
+    Assembly {
+        bodies: vec![body],
+        warnings: asm.warnings,
+    }
+}
+
 /// One loaded body as `clampwise inspect` reports it (in the part's own frame).
 pub fn inspect_body(b: &Body) -> BodyInspection {
     BodyInspection {
@@ -196,6 +273,7 @@ pub fn inspect_body(b: &Body) -> BodyInspection {
         characteristic_length: b.characteristic_length,
         watertight: b.watertight,
         mass: b.mass,
+        color: b.color,
         warnings: b.warnings.clone(),
     }
 }

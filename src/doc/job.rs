@@ -164,6 +164,44 @@ pub struct PartSpec {
     /// 0.1 % of each body's bounding-box diagonal)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_tolerance: Option<f64>,
+    /// Triangle budget of a STEP part file (default 4 000 000; at most
+    /// [`crate::limits::MAX_STEP_TRIANGLES`]): a file that needs more fails (exit 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_max_triangles: Option<usize>,
+    /// Time budget of a STEP part file's tessellation, seconds (default 60; at most
+    /// [`crate::limits::MAX_STEP_TIME_LIMIT_S`]): a file that takes longer fails (exit 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_time_limit: Option<f64>,
+    /// `true`: the part's bodies (a STEP assembly's placed solids, a URDF's links) are
+    /// fastened together and planned as **one rigid body** named by the part id (bolted
+    /// joints hold, whatever clearance the model shows). Default `false`: one body each.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub rigid: bool,
+}
+
+/// Budgets of STEP loading given on the command line (`--step-max-triangles`,
+/// `--step-time-limit` of `plan` and `batch`); each given one overrides every part's
+/// `step_max_triangles` / `step_time_limit`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepBudgetOverride {
+    /// Triangle budget per STEP file.
+    pub max_triangles: Option<usize>,
+    /// Time budget per STEP file, seconds.
+    pub time_limit: Option<f64>,
+}
+
+impl StepBudgetOverride {
+    /// Sets the given budgets on every part of `job`.
+    pub fn apply(&self, job: &mut JobDoc) {
+        for p in &mut job.parts {
+            if let Some(n) = self.max_triangles {
+                p.step_max_triangles = Some(n);
+            }
+            if let Some(t) = self.time_limit {
+                p.step_time_limit = Some(t);
+            }
+        }
+    }
 }
 
 /// A pose: translation and roll–pitch–yaw (extrinsic x, y, z, as in URDF).
@@ -817,6 +855,25 @@ impl JobDoc {
             }
             if let Some(t) = part.step_tolerance {
                 p.positive(&format!("{at}.step_tolerance"), t);
+            }
+            if let Some(n) = part.step_max_triangles {
+                if n == 0 {
+                    p.push(format!("{at}.step_max_triangles"), "is 0; give at least 1");
+                }
+                p.at_most(
+                    &format!("{at}.step_max_triangles"),
+                    n,
+                    crate::limits::MAX_STEP_TRIANGLES,
+                );
+            }
+            if let Some(t) = part.step_time_limit {
+                p.positive(&format!("{at}.step_time_limit"), t);
+                p.in_range(
+                    &format!("{at}.step_time_limit"),
+                    t,
+                    0.0,
+                    crate::limits::MAX_STEP_TIME_LIMIT_S,
+                );
             }
             let ext = Path::new(&part.source)
                 .extension()

@@ -312,6 +312,9 @@ pub struct BodyInspection {
     /// Mass given by the file, kg.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<f64>,
+    /// Display colour `[r, g, b]` (0..1) given by the file (STEP presentation styles).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<[f64; 3]>,
     /// Warnings about this body.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
@@ -361,6 +364,41 @@ pub struct LayoutBody {
     /// little-endian f64 x, y, z, then triangles as little-endian u32 triples).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mesh_sha256: Option<String>,
+    /// Display colour `[r, g, b]`, each in 0..1, as the part file gives it (STEP
+    /// presentation styles); absent when the file gives none (the scene and report then
+    /// use their default part colour).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<[f64; 3]>,
+    /// For a part fastened into one rigid body (`rigid = true`): the bodies it was made
+    /// of, in mesh order (the mesh's first `triangles` triangles are the first one's, and
+    /// so on), so the scene and the report can still show each with its name and colour.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub components: Vec<LayoutComponent>,
+}
+
+/// One of the bodies fastened into a rigid body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LayoutComponent {
+    /// Its name as loaded (a STEP instance path, a URDF link).
+    pub name: String,
+    /// Its number of triangles in the body's mesh.
+    pub triangles: usize,
+    /// Its display colour `[r, g, b]` (0..1), when the part file gives one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<[f64; 3]>,
+}
+
+/// `#rrggbb` of an RGB colour with components in 0..1 (clamped; NaN as 0).
+pub fn hex_color(c: &[f64; 3]) -> String {
+    let byte = |x: f64| -> u8 {
+        if x.is_nan() {
+            0
+        } else {
+            (x.clamp(0.0, 1.0) * 255.0).round() as u8
+        }
+    };
+    format!("#{:02x}{:02x}{:02x}", byte(c[0]), byte(c[1]), byte(c[2]))
 }
 
 /// A contact between two parts.
@@ -1115,6 +1153,19 @@ impl LayoutDoc {
                 &format!("bodies[{i}].characteristic_length"),
                 b.characteristic_length,
             );
+            let colors = std::iter::once((format!("bodies[{i}].color"), &b.color)).chain(
+                b.components
+                    .iter()
+                    .enumerate()
+                    .map(|(k, c)| (format!("bodies[{i}].components[{k}].color"), &c.color)),
+            );
+            for (at, c) in colors {
+                if let Some(c) = c {
+                    if !c.iter().all(|x| (0.0..=1.0).contains(x)) {
+                        p.push(at, "components must be numbers in 0..1");
+                    }
+                }
+            }
         }
         for (i, c) in self.part_contacts.iter().enumerate() {
             let at = format!("part_contacts[{i}]");
@@ -1269,6 +1320,26 @@ impl LayoutDoc {
 mod tests {
     use super::*;
 
+    #[test]
+    fn colours_print_as_hex() {
+        assert_eq!(hex_color(&[1.0, 0.5, 0.0]), "#ff8000");
+        assert_eq!(
+            hex_color(&[0.8666666746, 0.3215686381, 0.1568627506]),
+            "#dd5228"
+        );
+        assert_eq!(hex_color(&[f64::NAN, 2.0, -1.0]), "#00ff00");
+    }
+
+    #[test]
+    fn body_colour_components_are_checked() {
+        let mut l = sample();
+        l.bodies[0].color = Some([0.2, 0.4, 0.6]);
+        assert!(l.problems().is_empty(), "{:?}", l.problems());
+        l.bodies[0].color = Some([0.2, 1.5, 0.6]);
+        let p = l.problems();
+        assert!(p.iter().any(|q| q.place == "bodies[0].color"), "{p:?}");
+    }
+
     /// A small complete layout: a square planar part held by three pins and a clamp.
     pub(crate) fn sample() -> LayoutDoc {
         let contact = |id: &str, p: [f64; 3], n: [f64; 3]| FlatContact {
@@ -1328,6 +1399,8 @@ mod tests {
                 characteristic_length: 0.0707,
                 outline: vec![],
                 mesh_sha256: None,
+                color: None,
+                components: vec![],
             }],
             part_contacts: vec![],
             elements: vec![LayoutElement {

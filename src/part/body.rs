@@ -47,6 +47,24 @@ pub struct Body {
     pub watertight: bool,
     /// Things the user should know about this body.
     pub warnings: Vec<String>,
+    /// Display colour (RGB, each in 0..1) given by the part file (STEP presentation
+    /// styles), `None` when it gives none.
+    pub color: Option<[f64; 3]>,
+    /// The bodies fastened into this one (a job part with `rigid = true`), in mesh order;
+    /// empty for a body loaded as it is.
+    pub components: Vec<Component>,
+}
+
+/// One of the bodies fastened into a rigid body: the mesh holds the components'
+/// triangles one after the other, in this order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Component {
+    /// The body's name as loaded (a STEP instance path, a URDF link).
+    pub name: String,
+    /// Its number of triangles in the fastened mesh.
+    pub triangles: usize,
+    /// Its display colour, when the file gives one.
+    pub color: Option<[f64; 3]>,
 }
 
 /// A set of rigid bodies placed together (one part is an assembly of one body).

@@ -186,6 +186,8 @@ pub(crate) fn make_body(
         characteristic_length,
         watertight,
         warnings,
+        color: None,
+        components: Vec::new(),
     }
 }
 

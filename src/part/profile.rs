@@ -181,25 +181,27 @@ pub fn polygon_doc_to_profile(
 /// `z` (metres, in the part's frame; the middle of its height when `None`). For a section
 /// with several outer loops the one of largest area is returned.
 pub fn load_profile_or_section(path: &Path, z: Option<f64>) -> Result<Polygon> {
+    load_profile_or_section_with(path, z, &super::StepOptions::default())
+}
+
+/// [`load_profile_or_section`] with the STEP tessellation options and budgets `step`.
+pub fn load_profile_or_section_with(
+    path: &Path,
+    z: Option<f64>,
+    step: &super::StepOptions,
+) -> Result<Polygon> {
     match extension(path).as_str() {
         "json" | "dxf" => load_profile(path),
         _ => {
             let options = LoadOptions {
                 allow_open: false,
+                step: step.clone(),
                 ..LoadOptions::default()
             };
             let assembly = super::load::load(path, &options)?;
-            let mut mesh = super::mesh::TriMesh::default();
-            for b in &assembly.bodies {
-                let base = mesh.vertices.len() as u32;
-                mesh.vertices.extend(b.mesh.vertices.iter().copied());
-                mesh.triangles.extend(
-                    b.mesh
-                        .triangles
-                        .iter()
-                        .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
-                );
-            }
+            let meshes: Vec<super::mesh::TriMesh> =
+                assembly.bodies.iter().map(|b| b.mesh.clone()).collect();
+            let mesh = super::mesh::TriMesh::merged(&meshes);
             let (lo, hi) = mesh
                 .bounding_box()
                 .ok_or_else(|| Error::input(path, "", "the part has no geometry"))?;

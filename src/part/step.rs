@@ -17,6 +17,11 @@
 //! the fine one, then counted) and [`StepOptions::time_limit`]; over either is an input
 //! error (exit 2) within seconds, not an out-of-memory kill.
 //!
+//! **Colours**: each body gets one colour from the file's presentation styles when it has
+//! any (the solid's style, else its shell's, else the colour most of its faces carry:
+//! per-face colours are reduced to that one), carried to `layout.json`, the USD scene and
+//! the report.
+//!
 //! Units: STEP files declare their own length unit per representation context; the
 //! `units` load option (for bare meshes) does not apply to them.
 
@@ -89,6 +94,10 @@ pub struct StepBody {
     pub product: String,
     /// The chord tolerance used, metres.
     pub tolerance: f64,
+    /// The body's colour (RGB, 0..1) from the file's presentation styles, when it has one
+    /// (the solid's style, else its shell's, else the colour most of its faces carry).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub color: Option<[f64; 3]>,
 }
 
 /// What a STEP file held, beside its bodies.
@@ -111,6 +120,8 @@ mod graph;
 #[cfg(feature = "step")]
 mod mesh;
 #[cfg(feature = "step")]
+mod style;
+#[cfg(feature = "step")]
 mod tree;
 
 #[cfg(feature = "step")]
@@ -127,6 +138,7 @@ mod load_impl {
 
     use super::graph::Graph;
     use super::mesh::{self, Budget};
+    use super::style::Styles;
     use super::tree::{Resolver, Solid};
     use super::*;
     use crate::part::body::{Assembly, GeometrySource};
@@ -154,6 +166,7 @@ mod load_impl {
         let text = String::from_utf8_lossy(&bytes);
         let g = Graph::parse(path, &text)?;
         let structure = Resolver::new(&g).structure()?;
+        let styles = Styles::read(&g);
         if structure.placed.is_empty() {
             return Err(Error::input(path, "", "the file holds no solid (no MANIFOLD_SOLID_BREP, BREP_WITH_VOIDS, FACETED_BREP, SHELL_BASED_SURFACE_MODEL or CLOSED_SHELL)")
                 .with_hint("export the part as a solid (B-rep), not as wireframe or drawing"));
@@ -189,6 +202,7 @@ mod load_impl {
         }
         let mut assembly = Assembly::default();
         assembly.warnings.extend(structure.warnings);
+        assembly.warnings.extend(styles.warnings.iter().cloned());
         let mut bodies = Vec::new();
         let mut names: BTreeMap<String, usize> = BTreeMap::new();
         for p in &structure.placed {
@@ -200,7 +214,8 @@ mod load_impl {
             } else {
                 format!("{}~{}", p.name, n)
             };
-            let body = make_body(
+            let color = styles.of_solid(&g, &p.solid);
+            let mut body = make_body(
                 name,
                 path.to_path_buf(),
                 vec![path.to_path_buf()],
@@ -210,11 +225,13 @@ mod load_impl {
                 t.watertight,
                 t.warnings.clone(),
             );
+            body.color = color;
             assembly.bodies.push(body);
             bodies.push(StepBody {
                 solid: format!("#{} {}", p.solid.id, g.type_name(p.solid.id)),
                 product: p.product.clone(),
                 tolerance: t.tolerance,
+                color,
             });
         }
         let input_units = structure

@@ -132,6 +132,7 @@ nav ol{columns:3;margin:8px 0;padding-left:22px}
 table{border-collapse:collapse;margin:6px 0 12px;font-size:13px}
 th,td{border:1px solid var(--line);padding:3px 7px;text-align:left;vertical-align:top}
 th{background:#f3f5f7}
+.swatch{display:inline-block;width:1.1em;height:1.1em;vertical-align:middle;border:1px solid #555;margin-right:.4em}
 td.n{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 code{font-family:ui-monospace,SFMono-Regular,Menlo,Consolas,monospace;font-size:12px}
 .badge{display:inline-block;padding:1px 8px;border-radius:10px;color:#fff;font-weight:600}
@@ -623,7 +624,7 @@ fn parts(h: &mut String, l: &LayoutDoc) {
             );
         }
         if !info.bodies.is_empty() {
-            h.push_str("<table><tr><th>Body</th><th>Geometry</th><th>Vertices</th><th>Faces</th><th>Volume (cm³)</th><th>Centre of mass (mm)</th><th>Bounding box (mm)</th><th>ℓ (mm)</th><th>Closed</th><th>Mass (kg)</th></tr>");
+            h.push_str("<table><tr><th>Body</th><th>Geometry</th><th>Vertices</th><th>Faces</th><th>Volume (cm³)</th><th>Centre of mass (mm)</th><th>Bounding box (mm)</th><th>ℓ (mm)</th><th>Closed</th><th>Mass (kg)</th><th>Colour</th></tr>");
             for b in &info.bodies {
                 let bbox = b
                     .bbox
@@ -631,7 +632,7 @@ fn parts(h: &mut String, l: &LayoutDoc) {
                     .unwrap_or_default();
                 let _ = write!(
                     h,
-                    "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td><td class=\"n\">{}</td></tr>",
+                    "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td>{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
                     esc(&b.name),
                     esc(&b.geometry),
                     b.vertices,
@@ -641,7 +642,8 @@ fn parts(h: &mut String, l: &LayoutDoc) {
                     bbox,
                     mm(b.characteristic_length),
                     yes_no(b.watertight),
-                    b.mass.map(num).unwrap_or_else(|| "—".into())
+                    b.mass.map(num).unwrap_or_else(|| "—".into()),
+                    color_cell(b.color.as_ref())
                 );
             }
             h.push_str("</table>");
@@ -677,19 +679,43 @@ fn parts(h: &mut String, l: &LayoutDoc) {
             p.mass.map(num).unwrap_or_else(|| "—".into())
         );
     }
-    h.push_str("</table><h3>Bodies</h3><table><tr><th>#</th><th>Body</th><th>Part</th><th>Torque reference (mm)</th><th>ℓ (mm)</th></tr>");
+    h.push_str("</table><h3>Bodies</h3><table><tr><th>#</th><th>Body</th><th>Part</th><th>Colour</th><th>Torque reference (mm)</th><th>ℓ (mm)</th></tr>");
     for (i, b) in l.bodies.iter().enumerate() {
         let _ = write!(
             h,
-            "<tr><td class=\"n\">{i}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
+            "<tr><td class=\"n\">{i}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td></tr>",
             esc(&b.id),
             esc(&b.part),
+            color_cell(b.color.as_ref()),
             mm3(&b.torque_reference),
             mm(b.characteristic_length)
         );
+        for c in &b.components {
+            let _ = write!(
+                h,
+                "<tr><td></td><td class=\"note\">↳ {}</td><td class=\"note\">fastened into {}</td><td>{}</td><td></td><td></td></tr>",
+                esc(&c.name),
+                esc(&b.id),
+                color_cell(c.color.as_ref())
+            );
+        }
+    }
+    if l.bodies.iter().any(|b| b.color.is_some()) {
+        h.push_str("<p class=\"note\">Colours are the part file's own (STEP presentation styles): one per body — the solid's style, else its shell's, else the colour most of its faces carry.</p>");
     }
     h.push_str("</table>");
     section_close(h);
+}
+
+/// A colour swatch with its `#rrggbb`, or a dash when the file gives no colour.
+fn color_cell(c: Option<&[f64; 3]>) -> String {
+    match c {
+        Some(c) => {
+            let hex = crate::doc::layout::hex_color(c);
+            format!("<span class=\"swatch\" style=\"background:{hex}\" title=\"{hex}\"></span><code>{hex}</code>")
+        }
+        None => "—".into(),
+    }
 }
 
 fn part_contacts(h: &mut String, l: &LayoutDoc) {

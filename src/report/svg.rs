@@ -28,6 +28,8 @@ pub struct SvgOutline {
     pub name: String,
     /// Closed loops of the outline.
     pub loops: Vec<Vec<[f64; 2]>>,
+    /// Fill colour (RGB, 0..1) from the part file; `None`: the drawing's part colour.
+    pub color: Option<[f64; 3]>,
 }
 
 /// A footprint shape of an element (metres, table frame).
@@ -272,9 +274,13 @@ pub fn write_svg(l: &SvgLayout) -> String {
             }
             d.push_str("Z ");
         }
+        let fill = o
+            .color
+            .map(|c| format!(" fill=\"{}\"", crate::doc::layout::hex_color(&c)))
+            .unwrap_or_default();
         let _ = writeln!(
             s,
-            "<path d=\"{}\"><title>{}</title></path>",
+            "<path d=\"{}\"{fill}><title>{}</title></path>",
             d.trim_end(),
             esc(&o.name)
         );
@@ -482,6 +488,7 @@ pub fn svg_from_layout(l: &LayoutDoc, info: Vec<(String, String)>) -> SvgLayout 
         .map(|b| SvgOutline {
             name: b.id.clone(),
             loops: b.outline.clone(),
+            color: b.color,
         })
         .collect();
     let mut elements = Vec::new();

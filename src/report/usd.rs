@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::doc::layout::{ElementSolid, LayoutDoc, LayoutPose};
+use crate::doc::layout::{ElementSolid, LayoutComponent, LayoutDoc, LayoutPose};
 
 /// A triangle mesh as the stage writes it: points (m) and counter-clockwise index triples.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -46,7 +46,16 @@ pub struct UsdPart {
     pub mesh: SceneMesh,
     /// Part frame → table frame.
     pub pose: Isometry3<f64>,
+    /// Display colour (RGB, 0..1); `None`: [`DEFAULT_PART_COLOR`].
+    pub color: Option<[f64; 3]>,
+    /// The bodies fastened into this part, in mesh order: when their triangle counts add
+    /// up to the mesh's, each is written as its own Mesh prim (its name, its colour, else
+    /// the part's) under the part's Xform instead of one `Mesh`.
+    pub components: Vec<LayoutComponent>,
 }
+
+/// The display colour of a part whose file gives none.
+pub const DEFAULT_PART_COLOR: [f64; 3] = [0.8, 0.55, 0.2];
 
 /// A fixture element: its kit entry's id (the prim name), pose and solids.
 #[derive(Debug, Clone, PartialEq)]
@@ -299,8 +308,46 @@ fn write_part(s: &mut String, name: &str, p: &UsdPart) {
         s,
         "            uniform token[] xformOpOrder = [\"xformOp:transform\"]"
     );
-    write_mesh(s, "Mesh", &p.mesh, "            ", Some([0.8, 0.55, 0.2]));
+    let valid = |c: Option<[f64; 3]>| c.filter(|c| c.iter().all(|x| (0.0..=1.0).contains(x)));
+    let color = valid(p.color).unwrap_or(DEFAULT_PART_COLOR);
+    let split = !p.components.is_empty()
+        && p.components.iter().map(|c| c.triangles).sum::<usize>() == p.mesh.triangles.len();
+    if split {
+        let mut names = Names(BTreeSet::new());
+        let mut at = 0;
+        for c in &p.components {
+            let sub = sub_mesh(&p.mesh, at, at + c.triangles);
+            at += c.triangles;
+            let name = names.take(&c.name);
+            write_mesh(
+                s,
+                &name,
+                &sub,
+                "            ",
+                Some(valid(c.color).unwrap_or(color)),
+            );
+        }
+    } else {
+        write_mesh(s, "Mesh", &p.mesh, "            ", Some(color));
+    }
     let _ = writeln!(s, "        }}");
+}
+
+/// Triangles `lo..hi` of `m` with only the points they use (in first-use order).
+fn sub_mesh(m: &SceneMesh, lo: usize, hi: usize) -> SceneMesh {
+    let mut map = std::collections::HashMap::new();
+    let mut out = SceneMesh::default();
+    for t in &m.triangles[lo..hi] {
+        let mut tri = [0u32; 3];
+        for (k, &i) in t.iter().enumerate() {
+            tri[k] = *map.entry(i).or_insert_with(|| {
+                out.points.push(m.points[i as usize]);
+                (out.points.len() - 1) as u32
+            });
+        }
+        out.triangles.push(tri);
+    }
+    out
 }
 
 fn write_element(s: &mut String, name: &str, e: &UsdElement) {
@@ -447,6 +494,8 @@ pub fn usd_from_layout(l: &LayoutDoc, meshes: &[SceneMesh]) -> UsdScene {
                 name: b.id.clone(),
                 mesh: m.clone(),
                 pose: placement,
+                color: b.color,
+                components: b.components.clone(),
             })
             .collect(),
         elements: l

@@ -173,6 +173,148 @@ fn step_as1_assembly_of_eighteen_instances_with_paths() {
     let info = l.step.as_ref().expect("info");
     assert_eq!(info.products.len(), 1);
     assert_eq!(info.products[0].product, "as1");
+    // Colours: solid-level styles, RGB and pre-defined, shared by every instance.
+    let color = |n: &str| body(&l, n).color;
+    assert_eq!(color("plate_1"), Some([0.8, 1.0, 0.0]));
+    assert_eq!(color("rod-assembly_1/rod_1"), Some([1.0, 0.5, 0.0]));
+    for k in 1..=2 {
+        let a = format!("l-bracket-assembly_{k}");
+        assert_eq!(color(&format!("{a}/l-bracket_1")), Some([0.0, 1.0, 0.0]));
+        for j in 1..=3 {
+            let nb = format!("{a}/nut-bolt-assembly_{j}");
+            assert_eq!(color(&format!("{nb}/bolt_1")), Some([0.0, 0.0, 1.0]));
+            assert_eq!(color(&format!("{nb}/nut_3")), Some([1.0, 0.0, 0.0]));
+        }
+    }
+}
+
+fn body<'a>(l: &'a Loaded, name: &str) -> &'a clampwise::part::Body {
+    l.assembly
+        .bodies
+        .iter()
+        .find(|b| b.name == name)
+        .unwrap_or_else(|| panic!("no body {name}"))
+}
+
+const RED_CUBE: [f64; 3] = [0.8666666746, 0.3215686381, 0.1568627506];
+const BLUE_CYLINDER: [f64; 3] = [0.2313725501, 0.380392164, 0.7058823705];
+
+fn close3(a: [f64; 3], b: [f64; 3]) -> bool {
+    a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9)
+}
+
+/// Colours from the files' presentation styles: per-face styles reduced to the body's
+/// (red_cube_blue_cylinder styles its faces only), a solid style winning over face
+/// overrides (io1: a yellow solid with two red faces), pre-defined colours (dm1).
+#[test]
+fn step_colours_from_presentation_styles() {
+    let l = load("red_cube_blue_cylinder.step");
+    let cube = body(&l, "red_cube").color.expect("cube colour");
+    let cyl = body(&l, "blue_cylinder").color.expect("cylinder colour");
+    assert!(close3(cube, RED_CUBE), "{cube:?}");
+    assert!(close3(cyl, BLUE_CYLINDER), "{cyl:?}");
+    assert!(
+        cube[0] > cube[1] + 0.4 && cube[0] > cube[2] + 0.4,
+        "red: {cube:?}"
+    );
+    assert!(
+        cyl[2] > cyl[0] + 0.4 && cyl[2] > cyl[1] + 0.3,
+        "blue: {cyl:?}"
+    );
+    let info = l.step.as_ref().expect("info");
+    let colours: Vec<_> = info.bodies.iter().map(|b| b.color).collect();
+    let bodies: Vec<_> = l.assembly.bodies.iter().map(|b| b.color).collect();
+    assert_eq!(
+        colours, bodies,
+        "inspect's STEP rows carry the same colours"
+    );
+
+    let io1 = load("io1-cm-214.stp");
+    assert_eq!(io1.assembly.bodies[0].color, Some([1.0, 1.0, 0.0]));
+
+    let dm1 = load("dm1-id-214.stp");
+    assert_eq!(body(&dm1, "l-bracket_2").color, Some([1.0, 0.0, 0.0]));
+    for b in ["bolt_3", "bolt_4", "bolt_5"] {
+        assert_eq!(body(&dm1, b).color, Some([1.0, 0.660000026226044, 0.0]));
+    }
+    for n in ["nut_6", "nut_7", "nut_8"] {
+        assert_eq!(body(&dm1, n).color, Some([1.0, 0.330000013113022, 0.0]));
+    }
+}
+
+/// The colours and names end to end: `plan` on red_cube_blue_cylinder writes each body's
+/// colour to `layout.json`, the USD scene sets it as the mesh's `primvars:displayColor`
+/// (read back with Pixar's usd-core), and the report — also when rebuilt from
+/// `layout.json` alone — shows each body's name with a swatch.
+#[test]
+fn step_colours_reach_layout_scene_and_report() {
+    let dir = tempfile::tempdir().expect("temp");
+    let job = template_job(dir.path(), &data("red_cube_blue_cylinder.step"));
+    let out = dir.path().join("out");
+    let o = plan(&job, &out, false);
+    assert!(
+        matches!(o.status.code(), Some(0) | Some(1)),
+        "{}",
+        stderr(&o)
+    );
+    let layout = layout_json(&out);
+    let color_of = |id: &str| -> [f64; 3] {
+        let b = layout["bodies"]
+            .as_array()
+            .expect("bodies")
+            .iter()
+            .find(|b| b["id"] == id)
+            .unwrap_or_else(|| panic!("no body {id}"));
+        let c: Vec<f64> = b["color"]
+            .as_array()
+            .expect("color")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        [c[0], c[1], c[2]]
+    };
+    assert!(close3(color_of("part/red_cube"), RED_CUBE));
+    assert!(close3(color_of("part/blue_cylinder"), BLUE_CYLINDER));
+
+    let usda = out.join("layout.usda");
+    let check = format!(
+        r#"
+want = {{"/World/Parts/part_red_cube/Mesh": {RED_CUBE:?}, "/World/Parts/part_blue_cylinder/Mesh": {BLUE_CYLINDER:?}}}
+for path, rgb in want.items():
+    prim = stage.GetPrimAtPath(path)
+    assert prim and prim.IsA(UsdGeom.Mesh), path
+    c = UsdGeom.Mesh(prim).GetDisplayColorAttr().Get()
+    assert len(c) == 1, (path, c)
+    assert all(abs(c[0][k] - rgb[k]) < 1e-6 for k in range(3)), (path, c, rgb)
+    print("COLOUR", path, tuple(c[0]))
+"#
+    );
+    if let Some(text) = super::common::usd_validate(&usda, &check) {
+        assert!(text.contains("errors 0"), "{text}");
+        assert_eq!(text.matches("COLOUR").count(), 2, "{text}");
+    }
+
+    let only = dir.path().join("only");
+    std::fs::create_dir(&only).expect("dir");
+    std::fs::copy(out.join("layout.json"), only.join("layout.json")).expect("copy");
+    let o = clampwise(
+        &["report", only.join("layout.json").to_str().expect("utf-8")],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for report in [out.join("report.html"), only.join("report.html")] {
+        let html = std::fs::read_to_string(&report).expect("report");
+        for (name, hex) in [
+            ("part/red_cube", "#dd5228"),
+            ("part/blue_cylinder", "#3b61b4"),
+        ] {
+            let row = html
+                .split("<tr>")
+                .find(|r| r.contains(&format!("<td>{name}</td>")) && r.contains("swatch"))
+                .unwrap_or_else(|| panic!("{}: no body row for {name}", report.display()));
+            assert!(row.contains(&format!("background:{hex}")), "{row}");
+        }
+    }
 }
 
 /// Open CASCADE's exact volume of every solid of each file (sorted, mm³), from one Python
@@ -338,6 +480,26 @@ fn step_tolerance_flag_is_used() {
     );
 }
 
+/// Runs `clampwise plan JOB -o OUT` (with `--json`).
+fn plan(job: &Path, out: &Path, json: bool) -> std::process::Output {
+    let mut args = vec![
+        "plan",
+        job.to_str().expect("utf-8"),
+        "-o",
+        out.to_str().expect("utf-8"),
+    ];
+    if json {
+        args.push("--json");
+    }
+    clampwise(&args, None)
+}
+
+/// `OUT/layout.json` as JSON.
+fn layout_json(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("layout.json")).expect("layout.json"))
+        .expect("layout json")
+}
+
 fn template_job(dir: &Path, source: &Path) -> PathBuf {
     let job = dir.join("job.toml");
     let text = TEMPLATE.replace(
@@ -359,16 +521,7 @@ fn step_plan_part_and_assembly_end_to_end() {
         let dir = tempfile::tempdir().expect("temp");
         let job = template_job(dir.path(), &data(file));
         let out = dir.path().join("out");
-        let o = clampwise(
-            &[
-                "plan",
-                job.to_str().expect("utf-8"),
-                "-o",
-                out.to_str().expect("utf-8"),
-                "--json",
-            ],
-            None,
-        );
+        let o = plan(&job, &out, true);
         let code = o.status.code();
         assert!(
             matches!(code, Some(0) | Some(1)),
@@ -376,10 +529,7 @@ fn step_plan_part_and_assembly_end_to_end() {
             stderr(&o)
         );
         let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
-        let layout: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.join("layout.json")).expect("layout.json"),
-        )
-        .expect("layout json");
+        let layout = layout_json(&out);
         assert_eq!(
             layout["bodies"].as_array().expect("bodies").len(),
             bodies,
@@ -514,4 +664,223 @@ fn step_library_options_budget_and_open() {
     };
     let e = load_with_info(&data("io1-cm-214.stp"), &opts).expect_err("over budget");
     assert!(e.to_string().contains("triangle budget"), "{e}");
+}
+
+/// `plan` on a real STEP assembly, the shipped example `examples/step-assembly` (AS1, 18
+/// placed solids, planned fastened with `rigid = true`): a feasible layout of one body
+/// whose 18 components keep their instance names and colours in `layout.json`, as 18
+/// coloured Mesh prims in the USD scene (read back with usd-core) and as rows of the
+/// report.
+#[test]
+fn step_assembly_example_plans_feasible() {
+    let dir = tempfile::tempdir().expect("temp");
+    let out = dir.path().join("out");
+    let job = root().join("examples/step-assembly/job.toml");
+    let o = plan(&job, &out, true);
+    assert_eq!(o.status.code(), Some(0), "{}\n{}", stdout(&o), stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("json");
+    assert_eq!(v["status"], "ok", "{v}");
+    assert!(v["quality"].as_f64().expect("quality") >= 0.05, "{v}");
+    let layout = layout_json(&out);
+    assert_eq!(layout["status"], "ok");
+    let bodies = layout["bodies"].as_array().expect("bodies");
+    assert_eq!(bodies.len(), 1, "fastened into one body");
+    assert_eq!(bodies[0]["id"], "as1");
+    let comps = bodies[0]["components"].as_array().expect("components");
+    assert_eq!(comps.len(), 18);
+    let rgb = |c: &serde_json::Value| -> Vec<f64> {
+        c["color"]
+            .as_array()
+            .expect("color")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect()
+    };
+    let by_name = |n: &str| {
+        comps
+            .iter()
+            .find(|c| c["name"] == n)
+            .unwrap_or_else(|| panic!("no component {n}"))
+    };
+    assert_eq!(rgb(by_name("plate_1")), vec![0.8, 1.0, 0.0]);
+    assert_eq!(
+        rgb(by_name("l-bracket-assembly_2/nut-bolt-assembly_3/bolt_1")),
+        vec![0.0, 0.0, 1.0]
+    );
+    assert_eq!(rgb(by_name("rod-assembly_1/nut_2")), vec![1.0, 0.0, 0.0]);
+    // The body's colour is its largest component's (the plate).
+    assert_eq!(rgb(&bodies[0]), vec![0.8, 1.0, 0.0]);
+    let check = r#"
+parts = stage.GetPrimAtPath("/World/Parts/as1")
+assert parts, "no /World/Parts/as1"
+kids = [c for c in parts.GetChildren() if c.IsA(UsdGeom.Mesh)]
+assert len(kids) == 18, len(kids)
+cols = {c.GetName(): tuple(UsdGeom.Mesh(c).GetDisplayColorAttr().Get()[0]) for c in kids}
+def near(a, b):
+    return all(abs(x - y) < 1e-6 for x, y in zip(a, b))
+assert near(cols["plate_1"], (0.8, 1.0, 0.0)), cols["plate_1"]
+assert near(cols["rod_assembly_1_rod_1"], (1.0, 0.5, 0.0)), cols
+assert near(cols["l_bracket_assembly_1_l_bracket_1"], (0.0, 1.0, 0.0)), cols
+print("COMPONENTS", len(kids))
+"#;
+    if let Some(text) = super::common::usd_validate(&out.join("layout.usda"), check) {
+        assert!(text.contains("errors 0"), "{text}");
+        assert!(text.contains("COMPONENTS 18"), "{text}");
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).expect("report");
+    assert!(
+        html.contains("↳ l-bracket-assembly_1/nut-bolt-assembly_2/nut_3")
+            && html.contains("background:#ccff00"),
+        "the report lists the components with their colours"
+    );
+}
+
+/// The same kind of assembly planned body by body (dm1: a bracket, three bolts and three
+/// nuts drawn with clearance) is infeasible, and the layout says why in plain words: which
+/// bodies can still move, that the nuts touch nothing, and what would fix it.
+#[test]
+fn step_assembly_with_loose_nuts_says_why_it_is_infeasible() {
+    let dir = tempfile::tempdir().expect("temp");
+    let job = template_job(dir.path(), &data("dm1-id-214.stp"));
+    let out = dir.path().join("out");
+    let o = plan(&job, &out, true);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let layout = layout_json(&out);
+    assert_eq!(layout["status"], "infeasible");
+    let reason = layout["reason"].as_str().expect("reason");
+    assert!(
+        reason.contains("part/nut_6, part/nut_7, part/nut_8 touch nothing")
+            && reason.contains("rigid = true"),
+        "{reason}"
+    );
+    assert!(
+        layout["twists"].as_array().expect("twists").len() >= 3,
+        "a twist per loose body"
+    );
+}
+
+/// The STEP budgets where a STEP file is loaded from the command line or a job: `plan` and
+/// `batch` flags (overriding the job), the job's `parts[].step_max_triangles`, and flags of
+/// `grasp2`/`reactive`; out-of-bound values exit 2 naming the flag or field.
+#[test]
+fn step_budgets_on_plan_batch_job_and_part_commands() {
+    let dir = tempfile::tempdir().expect("temp");
+    let cube = data("red_cube_blue_cylinder.step");
+    let job = template_job(dir.path(), &cube);
+    let job_s = job.to_str().expect("utf-8");
+    let out = dir.path().join("out");
+    let out_s = out.to_str().expect("utf-8");
+    let over = |o: &std::process::Output, what: &str| {
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(o));
+        let e = stderr(o);
+        assert!(
+            e.contains("red_cube_blue_cylinder.step") && e.contains("triangle budget"),
+            "{what}: {e}"
+        );
+    };
+    let o = clampwise(
+        &["plan", job_s, "-o", out_s, "--step-max-triangles", "40"],
+        None,
+    );
+    over(&o, "plan flag");
+    assert!(!out.join("layout.json").exists(), "nothing half-written");
+    // In the job.
+    let text = std::fs::read_to_string(&job).expect("job");
+    let budget_job = dir.path().join("budget.toml");
+    std::fs::write(
+        &budget_job,
+        text.replace("id = \"part\"", "id = \"part\"\nstep_max_triangles = 40"),
+    )
+    .expect("write");
+    let o = clampwise(
+        &["plan", budget_job.to_str().expect("utf-8"), "-o", out_s],
+        None,
+    );
+    over(&o, "job field");
+    // The flag overrides the job's field.
+    let o = clampwise(
+        &[
+            "plan",
+            budget_job.to_str().expect("utf-8"),
+            "-o",
+            out_s,
+            "--step-max-triangles",
+            "100000",
+        ],
+        None,
+    );
+    assert!(
+        matches!(o.status.code(), Some(0) | Some(1)),
+        "{}",
+        stderr(&o)
+    );
+    // Bounds of the job field and of the flags.
+    let bad_job = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad_job,
+        text.replace(
+            "id = \"part\"",
+            "id = \"part\"\nstep_max_triangles = 0\nstep_time_limit = 7200.0",
+        ),
+    )
+    .expect("write");
+    let o = clampwise(
+        &["plan", bad_job.to_str().expect("utf-8"), "-o", out_s],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("parts[0].step_max_triangles") && e.contains("parts[0].step_time_limit"),
+        "{e}"
+    );
+    let o = clampwise(&["plan", job_s, "--step-time-limit", "7200"], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--step-time-limit"), "{}", stderr(&o));
+    // batch: the flag makes the file a failed row.
+    let parts = dir.path().join("parts");
+    std::fs::create_dir(&parts).expect("dir");
+    std::fs::copy(&cube, parts.join("cube.step")).expect("copy");
+    let template = dir.path().join("template.toml");
+    std::fs::write(&template, TEMPLATE).expect("template");
+    let bout = dir.path().join("bout");
+    let o = clampwise(
+        &[
+            "batch",
+            parts.to_str().expect("utf-8"),
+            "--template",
+            template.to_str().expect("utf-8"),
+            "-o",
+            bout.to_str().expect("utf-8"),
+            "--step-max-triangles",
+            "40",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(bout.join("summary.csv")).expect("summary.csv");
+    assert!(csv.contains("triangle budget"), "{csv}");
+    // Commands that load a part file directly.
+    let o = clampwise(
+        &[
+            "grasp2",
+            cube.to_str().expect("utf-8"),
+            "--mu",
+            "0.3",
+            "--step-max-triangles",
+            "40",
+        ],
+        None,
+    );
+    over(&o, "grasp2");
+    let o = clampwise(
+        &[
+            "reactive",
+            cube.to_str().expect("utf-8"),
+            "--step-max-triangles",
+            "40",
+        ],
+        None,
+    );
+    over(&o, "reactive");
 }

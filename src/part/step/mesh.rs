@@ -74,7 +74,7 @@ impl Budget {
                     (self.deadline - self.started).as_secs_f64()
                 ),
             )
-            .with_hint("raise the budget (--step-time-limit), coarsen --step-tolerance, or repair the file in CAD"));
+            .with_hint("raise the budget (--step-time-limit; in a job: the part's step_time_limit), coarsen --step-tolerance, or repair the file in CAD"));
         }
         Ok(())
     }
@@ -403,5 +403,5 @@ pub(crate) fn over_triangles(g: &Graph, n: usize, max: usize) -> Error {
         "",
         format!("over the triangle budget: the tessellation needs about {n} triangles, more than the budget of {max}"),
     )
-    .with_hint("coarsen --step-tolerance, raise --step-max-triangles, or simplify the part in CAD")
+    .with_hint("coarsen --step-tolerance, raise --step-max-triangles (in a job: the part's step_tolerance, step_max_triangles), or simplify the part in CAD")
 }
