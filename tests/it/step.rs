@@ -317,6 +317,22 @@ for path, rgb in want.items():
     }
 }
 
+/// Runs a Python script that imports `cadquery-ocp` (printing `NO_OCP` when it cannot) on
+/// `paths`; its stdout, or `None` when Open CASCADE is missing and not required.
+fn run_occ(script: &str, paths: &[PathBuf]) -> Option<String> {
+    let o = Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .args(paths)
+        .output();
+    let text = o
+        .as_ref()
+        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+        .unwrap_or_default();
+    let have = o.as_ref().is_ok_and(|o| o.status.success()) && !text.starts_with("NO_OCP");
+    have_external("Open CASCADE (pip install cadquery-ocp)", have).then_some(text)
+}
+
 /// Open CASCADE's exact volume of every solid of each file (sorted, mm³), from one Python
 /// process (importing OCP takes seconds), or `None` when `cadquery-ocp` is missing and not
 /// required.
@@ -345,19 +361,7 @@ for path in sys.argv[1:]:
         print(repr(p.Mass()))
         ex.Next()
 "#;
-    let o = Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .args(paths)
-        .output();
-    let text = o
-        .as_ref()
-        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
-        .unwrap_or_default();
-    let have = o.as_ref().is_ok_and(|o| o.status.success()) && !text.starts_with("NO_OCP");
-    if !have_external("Open CASCADE (pip install cadquery-ocp)", have) {
-        return None;
-    }
+    let text = run_occ(script, paths)?;
     let mut out: Vec<Vec<f64>> = Vec::new();
     for line in text.lines() {
         if line.trim() == "FILE" {
@@ -883,4 +887,97 @@ fn step_budgets_on_plan_batch_job_and_part_commands() {
         None,
     );
     over(&o, "reactive");
+}
+
+/// Open CASCADE's colours (XCAF, through `cadquery-ocp`) per solid — the solid's colour,
+/// else the colour most of its faces carry — as a set per file, against the loader's body
+/// colours: the same colours, rounded to 0.001. Skipped when `cadquery-ocp` is missing and
+/// not required.
+#[test]
+fn step_colours_match_open_cascade() {
+    let files = [
+        "red_cube_blue_cylinder.step",
+        "io1-cm-214.stp",
+        "dm1-id-214.stp",
+        "sg1-c5-214.stp",
+        "abc-0000.step",
+        "as1-oc-214.stp",
+    ];
+    let script = r#"
+import sys
+try:
+    from OCP.STEPCAFControl import STEPCAFControl_Reader
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool, XCAFDoc_ColorType
+    from OCP.TDF import TDF_ChildIterator
+    from OCP.Quantity import Quantity_Color, Quantity_TypeOfColor
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopAbs import TopAbs_SOLID, TopAbs_FACE
+except ImportError:
+    print("NO_OCP")
+    sys.exit(0)
+KINDS = (XCAFDoc_ColorType.XCAFDoc_ColorSurf, XCAFDoc_ColorType.XCAFDoc_ColorGen)
+def colour(ct, s):
+    c = Quantity_Color()
+    if any(ct.GetColor(s, t, c) for t in KINDS):
+        return tuple(round(x, 3) for x in c.Values(Quantity_TypeOfColor.Quantity_TOC_sRGB))
+    return None
+for path in sys.argv[1:]:
+    doc = TDocStd_Document(TCollection_ExtendedString("doc"))
+    r = STEPCAFControl_Reader()
+    r.SetColorMode(True)
+    assert r.ReadFile(path) == 1, path
+    assert r.Transfer(doc), path
+    st = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    ct = XCAFDoc_DocumentTool.ColorTool_s(doc.Main())
+    it = TDF_ChildIterator(st.BaseLabel(), True)
+    found = set()
+    while it.More():
+        lab = it.Value()
+        it.Next()
+        if not st.IsShape_s(lab):
+            continue
+        ex = TopExp_Explorer(st.GetShape_s(lab), TopAbs_SOLID)
+        while ex.More():
+            s = ex.Current()
+            ex.Next()
+            c = colour(ct, s)
+            if c is None:
+                counts = {}
+                fx = TopExp_Explorer(s, TopAbs_FACE)
+                while fx.More():
+                    k = colour(ct, fx.Current())
+                    fx.Next()
+                    if k is not None:
+                        counts[k] = counts.get(k, 0) + 1
+                c = max(counts, key=counts.get) if counts else None
+            if c is not None:
+                found.add(c)
+    print("FILE " + " ".join("%.3f,%.3f,%.3f" % c for c in sorted(found)))
+"#;
+    let paths: Vec<PathBuf> = files.iter().map(|f| data(f)).collect();
+    let Some(text) = run_occ(script, &paths) else {
+        return;
+    };
+    let occ: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("FILE"))
+        .map(str::trim)
+        .collect();
+    assert_eq!(occ.len(), files.len(), "OCC output: {text}");
+    for (f, want) in files.iter().zip(occ) {
+        let l = load(f);
+        let ours: std::collections::BTreeSet<String> = l
+            .assembly
+            .bodies
+            .iter()
+            .filter_map(|b| b.color)
+            .map(|c| format!("{:.3},{:.3},{:.3}", c[0], c[1], c[2]))
+            .collect();
+        let theirs: std::collections::BTreeSet<String> =
+            want.split_whitespace().map(str::to_string).collect();
+        assert!(!theirs.is_empty(), "{f}: Open CASCADE found no colour");
+        assert_eq!(ours, theirs, "{f}: our colours vs Open CASCADE's");
+    }
 }
