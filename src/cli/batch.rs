@@ -11,9 +11,9 @@ use clampwise::{Error, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 const AFTER_HELP: &str = "\
-Inputs: job documents (.toml), part files (.urdf .stl .obj .dxf, planned with --template;
-.gltf .glb .json when named explicitly), or folders (their files with those extensions,
-sorted, not recursive). Each job writes OUTDIR/<name>/ (layout.json, layout.svg,
+Inputs: job documents (.toml), part files (.step .stp .urdf .stl .obj .dxf, planned with
+--template; .gltf .glb .json when named explicitly), or folders (their files with those
+extensions, sorted, not recursive). Each job writes OUTDIR/<name>/ (layout.json, layout.svg,
 layout.usda, program.ngc, report.html as `clampwise plan` does, and batch.json); OUTDIR
 gets summary.csv, summary.json, index.html, shard.json and timings.csv.
 
