@@ -1,6 +1,8 @@
 //! The USD scene of a layout (`layout.usda`): a USD ASCII stage with Z up and metres, a
-//! `/World` default prim, the table, each part as a Mesh under its own Xform, and each
-//! fixture element as Cylinder/Cube prims named after its kit entry.
+//! `/World` default prim, the table, each part as a Mesh under its own Xform, each
+//! fixture element as Cylinder/Cube prims named after its kit entry, and each machining
+//! keep-out as translucent Cube prims of purpose `guide` (shown by viewers that show
+//! guides; an exact-boolean checker reads them like the solids).
 //!
 //! The writer takes plain data ([`UsdScene`]) so it can be fed from a layout document as
 //! well as from the planner. Output is deterministic: prims in input order, names sanitized
@@ -11,7 +13,7 @@ use std::fmt::Write as _;
 
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::doc::layout::{ElementSolid, LayoutComponent, LayoutDoc, LayoutPose};
+use crate::doc::layout::{ElementSolid, KeepoutBoxDoc, LayoutComponent, LayoutDoc, LayoutPose};
 
 /// A triangle mesh as the stage writes it: points (m) and counter-clockwise index triples.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -81,6 +83,17 @@ pub struct UsdScene {
     pub parts: Vec<UsdPart>,
     /// The fixture elements.
     pub elements: Vec<UsdElement>,
+    /// The machining keep-outs.
+    pub keepouts: Vec<UsdKeepout>,
+}
+
+/// A machining keep-out: its oriented boxes in the table frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UsdKeepout {
+    /// The operation's name (sanitized into the prim name).
+    pub name: String,
+    /// `(what, centre, axes, half extents)` per box, metres, table frame.
+    pub boxes: Vec<KeepoutBoxDoc>,
 }
 
 /// A number in USD text: rounded to 1e-12 (picometres), no negative zero, shortest
@@ -192,8 +205,66 @@ pub fn write_usda(scene: &UsdScene) -> String {
         write_element(&mut s, &name, e);
     }
     let _ = writeln!(s, "    }}");
+    if !scene.keepouts.is_empty() {
+        let _ = writeln!(s, "    def Xform \"KeepOuts\"");
+        let _ = writeln!(s, "    {{");
+        let mut names = Names(BTreeSet::new());
+        for k in &scene.keepouts {
+            for b in &k.boxes {
+                let name = names.take(&format!("{}_{}", k.name, b.what));
+                write_keepout_box(&mut s, &name, b);
+            }
+        }
+        let _ = writeln!(s, "    }}");
+    }
     let _ = writeln!(s, "}}");
     s
+}
+
+/// One keep-out box: a Cube of size 2 under a transform whose columns are the box's axes
+/// scaled by its half extents, translated to its centre; purpose `guide`, translucent.
+fn write_keepout_box(s: &mut String, name: &str, b: &KeepoutBoxDoc) {
+    let mut rows = Vec::new();
+    for (k, a) in b.axes.iter().enumerate() {
+        let h = b.half[k];
+        rows.push(format!(
+            "({}, {}, {}, 0)",
+            fmt_num(a[0] * h),
+            fmt_num(a[1] * h),
+            fmt_num(a[2] * h)
+        ));
+    }
+    rows.push(format!(
+        "({}, {}, {}, 1)",
+        fmt_num(b.center[0]),
+        fmt_num(b.center[1]),
+        fmt_num(b.center[2])
+    ));
+    let _ = writeln!(s, "        def Cube \"{name}\" (");
+    let _ = writeln!(
+        s,
+        "            doc = \"machining keep-out ({})\"",
+        escape(&b.what)
+    );
+    let _ = writeln!(s, "        )");
+    let _ = writeln!(s, "        {{");
+    let _ = writeln!(s, "            double size = 2");
+    let _ = writeln!(s, "            uniform token purpose = \"guide\"");
+    let _ = writeln!(
+        s,
+        "            color3f[] primvars:displayColor = [(0.95, 0.75, 0.1)]"
+    );
+    let _ = writeln!(s, "            float[] primvars:displayOpacity = [0.3]");
+    let _ = writeln!(
+        s,
+        "            matrix4d xformOp:transform = ( {} )",
+        rows.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "            uniform token[] xformOpOrder = [\"xformOp:transform\"]"
+    );
+    let _ = writeln!(s, "        }}");
 }
 
 fn write_table(s: &mut String, t: &UsdTable) {
@@ -512,6 +583,15 @@ pub fn usd_from_layout(l: &LayoutDoc, meshes: &[SceneMesh]) -> UsdScene {
                 ),
                 pose: element_pose(&e.position, e.orientation_deg),
                 solids: e.solids.clone(),
+            })
+            .collect(),
+        keepouts: l
+            .access
+            .iter()
+            .flat_map(|a| &a.keepouts)
+            .map(|k| UsdKeepout {
+                name: format!("keepout_{}", k.name),
+                boxes: k.boxes.clone(),
             })
             .collect(),
     }

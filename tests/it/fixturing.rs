@@ -110,7 +110,12 @@ fn a_block_plans_to_three_two_one_with_clamps_toward_the_locators() {
 
 /// Does the table-frame box `lo..hi` meet an element's solid (its bounding box, a
 /// superset of it: conservative)?
-fn element_boxes(doc: &LayoutDoc) -> Vec<(String, [f64; 3], [f64; 3])> {
+/// An oriented box: centre, axes (unit rows), half extents; table frame, metres.
+type Obb = ([f64; 3], [[f64; 3]; 3], [f64; 3]);
+
+/// Every element solid of the layout as an oriented box with its element's id (a cylinder
+/// by its square prism: conservative).
+fn element_boxes(doc: &LayoutDoc) -> Vec<(String, Obb)> {
     let mut v = Vec::new();
     for e in &doc.elements {
         let (c, s) = (
@@ -130,16 +135,45 @@ fn element_boxes(doc: &LayoutDoc) -> Vec<(String, [f64; 3], [f64; 3])> {
             };
             let x = e.position[0] + c * center[0] - s * center[1];
             let y = e.position[1] + s * center[0] + c * center[1];
-            let hx = (c * half[0]).abs() + (s * half[1]).abs();
-            let hy = (s * half[0]).abs() + (c * half[1]).abs();
             v.push((
                 e.id.clone(),
-                [x - hx, y - hy, e.position[2] + center[2] - half[2]],
-                [x + hx, y + hy, e.position[2] + center[2] + half[2]],
+                (
+                    [x, y, e.position[2] + center[2]],
+                    [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]],
+                    half,
+                ),
             ));
         }
     }
     v
+}
+
+/// Do two oriented boxes overlap (separating-axis test: the 3 + 3 face axes and the 9 edge
+/// cross products)? Touching counts as apart.
+fn boxes_overlap((ca, aa, ha): Obb, (cb, ab, hb): Obb) -> bool {
+    let dot = |u: [f64; 3], w: [f64; 3]| u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+    let cross = |u: [f64; 3], w: [f64; 3]| {
+        [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ]
+    };
+    let d = [cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]];
+    let mut axes: Vec<[f64; 3]> = aa.iter().chain(ab.iter()).copied().collect();
+    for u in aa {
+        for w in ab {
+            let x = cross(u, w);
+            if dot(x, x) > 1e-18 {
+                axes.push(x);
+            }
+        }
+    }
+    axes.iter().all(|&l| {
+        let ra: f64 = (0..3).map(|k| ha[k] * dot(aa[k], l).abs()).sum();
+        let rb: f64 = (0..3).map(|k| hb[k] * dot(ab[k], l).abs()).sum();
+        dot(d, l).abs() < ra + rb - 1e-12 * (1.0 + dot(l, l).sqrt())
+    })
 }
 
 #[test]
@@ -177,29 +211,15 @@ fn a_keepout_over_the_clamp_forces_another_layout_checked_from_the_layout_alone(
     assert_eq!(access.keepouts.len(), 1);
     assert!(second.dropped.get("keep-out").copied().unwrap_or(0) >= 1);
     assert!(access.dropped >= 1);
-    // From layout.json alone: no element's solid box meets a keep-out box (vertical tool:
-    // the keep-out boxes are axis-aligned).
+    // From layout.json alone: no element's solid (as an oriented box) meets a keep-out box.
     for k in &access.keepouts {
         for b in &k.boxes {
-            let lo: Vec<f64> = (0..3)
-                .map(|i| {
-                    b.center[i]
-                        - (0..3)
-                            .map(|j| (b.axes[j][i] * b.half[j]).abs())
-                            .sum::<f64>()
-                })
-                .collect();
-            let hi: Vec<f64> = (0..3)
-                .map(|i| {
-                    b.center[i]
-                        + (0..3)
-                            .map(|j| (b.axes[j][i] * b.half[j]).abs())
-                            .sum::<f64>()
-                })
-                .collect();
-            for (id, elo, ehi) in element_boxes(&second) {
-                let apart = (0..3).any(|i| ehi[i] <= lo[i] || elo[i] >= hi[i]);
-                assert!(apart, "{id} enters the keep-out {}", k.name);
+            for (id, obb) in element_boxes(&second) {
+                assert!(
+                    !boxes_overlap(obb, (b.center, b.axes, b.half)),
+                    "{id} enters the keep-out {}",
+                    k.name
+                );
             }
         }
     }
@@ -269,4 +289,112 @@ fn locators_that_would_trap_the_part_on_unloading_are_not_chosen() {
         "{:?}",
         l.locators
     );
+}
+
+/// Runs `tests/exact/booleans.py` (usd-core + manifold3d) on a stage; `None` when the
+/// checkers are missing and not required.
+fn exact_booleans(usda: &Path, tolerance_mm3: f64) -> Option<(bool, String)> {
+    let have = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import manifold3d, numpy; from pxr import Usd, UsdGeom",
+        ])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !super::common::have_external(
+        "manifold3d and usd-core (pip install manifold3d usd-core numpy)",
+        have,
+    ) {
+        return None;
+    }
+    let script = super::common::root().join("tests/exact/booleans.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(usda)
+        .arg(format!("{tolerance_mm3}"))
+        .output()
+        .expect("python3");
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    Some((out.status.success(), text))
+}
+
+/// Interference and keep-outs re-verified with exact booleans (issue 14): the
+/// intersection volume of every chosen element's solid with every part and every keep-out,
+/// from the meshes and solids the USD scene holds, is zero within 0.01 mm³ (the solids only
+/// touch). The bracket has a milled face (a keep-out), the assembly three parts. The check
+/// can fail: the bracket lifted 3 mm into its down clamp's arm overlaps it.
+#[test]
+fn exact_booleans_find_no_element_inside_a_part_or_keepout() {
+    let root = super::common::root();
+    for example in ["bracket", "assembly"] {
+        let out = tempfile::tempdir().unwrap();
+        let o = clampwise(
+            &[
+                "plan",
+                root.join(format!("examples/{example}/job.toml"))
+                    .to_str()
+                    .unwrap(),
+                "-o",
+                out.path().to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+        let usda = out.path().join("layout.usda");
+        let Some((ok, text)) = exact_booleans(&usda, 0.01) else {
+            return;
+        };
+        assert!(ok, "{example}: {text}");
+        let summary = text
+            .lines()
+            .find(|l| l.starts_with("parts "))
+            .unwrap_or("")
+            .to_string();
+        let pairs: usize = summary
+            .split_whitespace()
+            .skip_while(|w| *w != "pairs")
+            .nth(1)
+            .and_then(|w| w.parse().ok())
+            .unwrap_or(0);
+        assert!(
+            pairs >= 6,
+            "{example}: every element against every part: {text}"
+        );
+        if example == "bracket" {
+            assert!(summary.contains("keepouts 2"), "{summary}");
+            // Negative control: lift the part 3 mm (into the down clamp's arm, which
+            // presses its top).
+            let stage = std::fs::read_to_string(&usda).unwrap();
+            let at = stage.find("def Xform \"Parts\"").expect("parts");
+            let rest = &stage[at..];
+            let m = rest
+                .find("matrix4d xformOp:transform = ")
+                .expect("part transform");
+            let line_end = rest[m..].find('\n').unwrap();
+            let line = &rest[m..m + line_end];
+            let last = line.rfind('(').unwrap();
+            let nums: Vec<f64> = line[last + 1..]
+                .trim_end_matches([')', ' '])
+                .split(',')
+                .map(|x| x.trim().parse().expect("number"))
+                .collect();
+            let moved = format!(
+                "{}({}, {}, {}, {}) )",
+                &line[..last],
+                nums[0],
+                nums[1],
+                nums[2] + 0.003,
+                nums[3]
+            );
+            let shifted = stage.replacen(line, &moved, 1);
+            let bad = out.path().join("shifted.usda");
+            std::fs::write(&bad, shifted).unwrap();
+            let (ok, text) = exact_booleans(&bad, 0.01).expect("checker");
+            assert!(
+                !ok && text.contains("OVERLAP: /World/Elements/clamp_down_screw"),
+                "{text}"
+            );
+        }
+    }
 }
