@@ -505,11 +505,10 @@ pub enum LocatingMode {
     /// Locators (frictionless) fix every part's position — full rank of the locator
     /// Jacobian — locators and clamp pushes are in frictionless form closure, and each
     /// clamp is balanced by the locators and presses over support.
+    #[default]
     Deterministic,
     /// Only closure with the job's friction (the thesis's notion; the locating figures are
-    /// still reported). The default for now: the deterministic search does not yet find
-    /// layouts for every assembly the closure search holds.
-    #[default]
+    /// still reported).
     Closure,
 }
 
@@ -527,7 +526,7 @@ fn default_loading_direction() -> [f64; 3] {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Fixturing {
-    /// `deterministic` or `closure` (default).
+    /// `deterministic` (default) or `closure`.
     #[serde(default)]
     pub locating: LocatingMode,
     /// The direction, table frame, along which the parts leave the fixture with the clamps
@@ -542,7 +541,7 @@ pub struct Fixturing {
 impl Default for Fixturing {
     fn default() -> Self {
         Fixturing {
-            locating: LocatingMode::Closure,
+            locating: LocatingMode::Deterministic,
             loading_direction: default_loading_direction(),
             safety_factor: DEFAULT_SAFETY_FACTOR,
         }

@@ -108,8 +108,8 @@ fn assembly_example_places_three_touching_bodies() {
     assert_eq!(v["bodies"].as_array().unwrap().len(), 3);
     let plate = body(&v, "base_plate");
     let block = body(&v, "block");
-    let pin = body(&v, "pin");
-    for b in [plate, block, pin] {
+    let key = body(&v, "key");
+    for b in [plate, block, key] {
         assert_eq!(b["geometry"], "collision");
         assert_eq!(b["watertight"], true);
     }
@@ -130,22 +130,30 @@ fn assembly_example_places_three_touching_bodies() {
         assert!((lo[k] - want_lo[k]).abs() < 1e-12, "{lo:?}");
         assert!((hi[k] - want_hi[k]).abs() < 1e-12, "{hi:?}");
     }
-    // face-to-face contacts
-    assert!((f(&plate["bbox_max"][2]) - f(&block["bbox_min"][2])).abs() < 1e-12);
-    assert!((f(&block["bbox_max"][2]) - f(&pin["bbox_min"][2])).abs() < 1e-12);
-    // inertial mass and centre of mass of the block
-    assert_eq!(f(&block["mass"]), 0.10125);
+    // seated: the block's bottom on the pocket floor (z = 10 mm), 5 mm below the plate top;
+    // the key's bottom on the keyseat floor, 8 mm below the block top
+    assert!((f(&plate["bbox_max"][2]) - 0.015).abs() < 1e-12);
+    assert!((f(&block["bbox_min"][2]) - 0.010).abs() < 1e-12);
+    assert!((f(&block["bbox_max"][2]) - f(&key["bbox_min"][2]) - 0.008).abs() < 1e-12);
+    // the pocket: plate volume 120 x 80 x 15 less 30 x 50 x 5 (mm³)
+    let want = (120.0 * 80.0 * 15.0 - 30.0 * 50.0 * 5.0) * 1e-9;
+    assert!((f(&plate["volume"]) - want).abs() < 1e-12 * want);
+    // inertial mass and centre of mass of the block (aluminium, block less its keyseat:
+    // 37.5 cm³ − 2.048 cm³)
+    assert!((f(&block["mass"]) - 0.095720).abs() < 1e-6);
     assert_eq!(block["center_of_mass_source"], "inertial");
-    assert!(block["warnings"].as_array().unwrap().is_empty());
-    // the pin is a 32-gon prism: volume (n/2) r² sin(2π/n) · length
-    let n = 32.0;
-    let r: f64 = 0.008;
-    let want = 0.5 * n * r * r * (2.0 * std::f64::consts::PI / n).sin() * 0.020;
-    assert!((f(&pin["volume"]) - want).abs() < 1e-12 * want);
+    assert!(
+        block["warnings"].as_array().unwrap().is_empty(),
+        "{}",
+        block["warnings"]
+    );
+    // the key is a box primitive: 16 x 16 x 20 mm, centred over (60, 50) mm
+    let want = 0.016 * 0.016 * 0.020;
+    assert!((f(&key["volume"]) - want).abs() < 1e-12 * want);
     assert_eq!(v["tessellation"]["segments"], 32);
-    let com = vec3(&pin["center_of_mass"]);
+    let com = vec3(&key["center_of_mass"]);
     assert!((com[0] - 0.060).abs() < 1e-12 && (com[1] - 0.050).abs() < 1e-12);
-    assert!((com[2] - 0.045).abs() < 1e-12);
+    assert!((com[2] - 0.037).abs() < 1e-12);
 }
 
 #[test]
@@ -240,7 +248,8 @@ fn package_path_flag_and_ros_package_path_resolve_packages() {
     let o = run(&["inspect", "--json", u, "--package-path", &flag], None);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
-    assert!((f(&v["bodies"][0]["volume"]) - 37500e-9).abs() < 1e-15);
+    // the example block: 50 x 30 x 25 mm less its 16 x 16 x 8 mm keyseat
+    assert!((f(&v["bodies"][0]["volume"]) - 35452e-9).abs() < 1e-15);
     let o = run(&["inspect", "--json", u], Some(&t.path().join("elsewhere")));
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
@@ -324,7 +333,7 @@ fn volumes_and_centres_agree_with_trimesh() {
     );
     assert_eq!(
         compare_with_trimesh("examples/assembly/assembly.urdf", &[], None),
-        2
+        3
     );
     assert_eq!(
         compare_with_trimesh("examples/bracket/bracket.stl", &[], Some(0.001)),

@@ -264,75 +264,87 @@ fn bracket_plans_and_reverifies() {
 
 #[test]
 fn three_part_assembly_plans_with_part_contacts() {
-    // Plate + block + pin with friction 0.25 (see the job's comments): every body is held.
+    // Plate + block seated in its pocket + key standing in the block's keyseat, located
+    // deterministically (the default): the fixture locates the plate, the pocket and the
+    // keyseat the upper parts.
     let doc = check_example("assembly", 0);
     assert_eq!(doc.bodies.len(), 3);
-    // Face-to-face contacts: plate top = block bottom (a 30 x 50 mm rectangle, 4 corners at
-    // z = 10 mm), block top = pin bottom (the pin's polygonal disc at z = 35 mm, reduced
-    // to MAX_PATCH_CORNERS evenly spaced corners).
-    let plate_block: Vec<_> = doc
-        .part_contacts
-        .iter()
-        .filter(|c| c.bodies == [0, 1])
-        .collect();
-    let block_pin: Vec<_> = doc
-        .part_contacts
-        .iter()
-        .filter(|c| c.bodies == [1, 2])
-        .collect();
-    assert_eq!(plate_block.len(), 4, "{:?}", doc.part_contacts);
-    assert_eq!(
-        block_pin.len(),
-        clampwise::fixture::part_contacts::MAX_PATCH_CORNERS,
-        "{:?}",
-        doc.part_contacts
-    );
-    for c in &plate_block {
-        assert!((c.point[2] - 0.010).abs() < 1e-9 && c.normal == [0.0, 0.0, -1.0]);
-        assert_eq!(c.mu, 0.25);
-    }
-    for c in &block_pin {
-        assert!((c.point[2] - 0.035).abs() < 1e-9 && c.normal == [0.0, 0.0, -1.0]);
-        // On the pin's rim: 8 mm from its axis.
-        let r = ((c.point[0] - block_pin[0].point[0]).hypot(c.point[1] - block_pin[0].point[1]))
-            .max(0.0);
-        assert!(r <= 0.016 + 1e-9);
-    }
-    let (x0, x1, y0, y1) =
-        plate_block
+    // Face-to-face contacts: each seat gives its floor (4 corners) and its four walls (4
+    // corners each). Pocket: floor z = 10 mm, walls up to the plate top at 15 mm, a
+    // 30 x 50 mm rectangle. Keyseat: floor z = 27 mm, walls up to 35 mm, 16 x 16 mm.
+    for (pair, floor, top, (a, b)) in [
+        ([0, 1], 0.010, 0.015, (0.030, 0.050)),
+        ([1, 2], 0.027, 0.035, (0.016, 0.016)),
+    ] {
+        let cs: Vec<_> = doc
+            .part_contacts
             .iter()
-            .fold((1e9_f64, -1e9_f64, 1e9_f64, -1e9_f64), |a, c| {
-                (
-                    a.0.min(c.point[0]),
-                    a.1.max(c.point[0]),
-                    a.2.min(c.point[1]),
-                    a.3.max(c.point[1]),
-                )
-            });
-    let (dx, dy) = (x1 - x0, y1 - y0);
-    let (a, b) = (dx.min(dy), dx.max(dy));
-    assert!(
-        (a - 0.030).abs() < 1e-9 && (b - 0.050).abs() < 1e-9,
-        "{dx} x {dy}"
-    );
-    assert!(doc.contacts.iter().any(|c| c.reaction_body.is_some()));
-    // Something presses the stack down: at least one down clamp touches the block or the
-    // pin (nothing else reaches them past the plate); friction through the stack does the
-    // rest, and the re-verification above recomputed closure from the written contacts.
-    assert!(
-        doc.elements.iter().any(
-            |e| e.kind == "down-clamp" && e.contacts.iter().any(|c| c.body == 1 || c.body == 2)
-        ),
-        "the block or the pin is clamped: {:?}",
-        doc.elements
-    );
+            .filter(|c| c.bodies == pair)
+            .collect();
+        assert_eq!(cs.len(), 20, "{pair:?}: {:?}", doc.part_contacts);
+        let floor_cs: Vec<_> = cs.iter().filter(|c| c.normal == [0.0, 0.0, -1.0]).collect();
+        assert_eq!(floor_cs.len(), 4, "{pair:?}");
+        for c in &floor_cs {
+            assert!((c.point[2] - floor).abs() < 1e-9 && c.mu == 0.25);
+        }
+        let (x0, x1, y0, y1) =
+            floor_cs
+                .iter()
+                .fold((1e9_f64, -1e9_f64, 1e9_f64, -1e9_f64), |m, c| {
+                    (
+                        m.0.min(c.point[0]),
+                        m.1.max(c.point[0]),
+                        m.2.min(c.point[1]),
+                        m.3.max(c.point[1]),
+                    )
+                });
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        assert!(
+            (dx.min(dy) - a).abs() < 1e-9 && (dx.max(dy) - b).abs() < 1e-9,
+            "{pair:?}: {dx} x {dy}"
+        );
+        for c in cs.iter().filter(|c| c.normal[2] == 0.0) {
+            assert!(
+                c.point[2] >= floor - 1e-9 && c.point[2] <= top + 1e-9,
+                "{c:?}"
+            );
+        }
+    }
+    // Deterministic: full rank in ℝ^18, balanced clamps, frictionless form closure, the
+    // plate located 3-2-1 style by the table and its elements.
+    let l = doc.locating.as_ref().expect("locating");
+    assert!(l.deterministic, "{:?}", l.note);
+    assert_eq!((l.rank, l.dimension), (18, 18));
+    assert_eq!(l.form_closure, Some(true));
+    assert!(l.schemes[0].starts_with("body 0: 4-"), "{:?}", l.schemes);
+    // Only the plate is touched from the table's side; a down clamp on the key presses the
+    // stack together (nothing else reaches the upper parts' faces).
+    for e in &doc.elements {
+        for c in &e.contacts {
+            assert!(
+                c.body == 0 || (c.body == 2 && e.kind == "down-clamp"),
+                "{e:?}"
+            );
+        }
+    }
+    assert!(doc
+        .elements
+        .iter()
+        .any(|e| e.kind == "down-clamp" && e.contacts.iter().any(|c| c.body == 2)));
     assert!(doc.elements.len() <= 8);
     assert!(doc.twists.is_empty());
+    // The parts go in plate, block, key and lift out along +z.
+    let loading = doc.loading.as_ref().expect("loading");
+    assert!(loading.clear);
+    assert_eq!(loading.order, vec![0, 1, 2]);
 }
 
 #[test]
 fn four_part_assembly_plans_and_reverifies() {
     // A base plate with three blocks standing on it, four STL parts with poses: ℝ^24.
+    // Closure locating: the blocks stand inside the plate's outline, where no element of
+    // the kit reaches their sides, so only friction holds them (deterministic locating
+    // would rightly call this infeasible).
     let dir = tempfile::tempdir().expect("temp dir");
     std::fs::write(
         dir.path().join("plate.stl"),
@@ -357,6 +369,7 @@ fn four_part_assembly_plans_and_reverifies() {
         "[mechanics]\nunits = \"mm\"\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
          [goal]\nkind = \"max-scale\"\nelements = 6\nseed = 2\n\n\
          [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
+         [fixturing]\nlocating = \"closure\"\n\n\
          [outputs]\nfiles = [\"layout.json\"]\n",
     );
     let job_file = dir.path().join("job.toml");
@@ -547,7 +560,8 @@ fn a_rerun_into_a_used_folder_leaves_only_its_own_outputs() {
 
 /// Two boxes stacked in one URDF (issue 18: `plan` once panicked in the measure engine on
 /// such a stack). With a fixed and a revolute joint, two seeds: the plan finishes and
-/// reports a layout.
+/// reports a layout. Closure locating: the engine in ℝ^12 is what is under test, and a
+/// flush stack of equal cubes needs a locator per body on each datum face.
 #[test]
 fn two_box_urdf_stack_plans() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -574,6 +588,7 @@ fn two_box_urdf_stack_plans() {
              [mechanics]\nunits = \"mm\"\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
              [goal]\nkind = \"min-cover\"\nquality = 0.004\nseed = {seed}\n\n\
              [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
+             [fixturing]\nlocating = \"closure\"\n\n\
              [outputs]\nfiles = [\"layout.json\"]\n"
         );
         let job_file = dir.path().join(format!("job{seed}.toml"));

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 /// The template job: a System 16 kit and a cheap search — 4 rotations, one translation
 /// sample, the first resting face, 3-ray friction cones, a min-cover goal of quality 0.05
-/// (MaxScale costs seconds per job; this costs about 0.1 s).
+/// (MaxScale costs seconds per job; this costs about 0.1 s). Closure locating: these tests
+/// are about the batch machinery, and many of the 30 mm parts are too small for a
+/// deterministic layout on a 50 mm lattice (elements crowd), which `plan`'s own tests cover.
 pub const TEMPLATE: &str = r#"# Batch template: the part's source is replaced by each part file.
 format = "clampwise.job/1"
 kit = "system16-metric"
@@ -31,6 +33,9 @@ seed = 7
 rotation_step = 90.0
 translation_samples = 1
 resting_face = 0
+
+[fixturing]
+locating = "closure"
 
 [outputs]
 files = ["layout.json", "layout.svg", "layout.usda", "report.html"]
