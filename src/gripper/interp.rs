@@ -6,7 +6,7 @@
 //! parameters and `#[expr]`; expressions in `[ ]` with `** * / MOD + - EQ NE GT GE LT LE AND
 //! OR XOR` and the functions `COS SIN TAN ACOS ASIN ATAN[a]/[b] ABS FIX FUP ROUND SQRT EXP
 //! LN EXISTS`; O-words `if/elseif/else/endif`, `while/endwhile`, `do/while`, `break`,
-//! `continue`; `G0 G1 G17 G21 G38.2–G38.5 G54 G90 G94`; `M0 M2 M30 M62–M66 M68`; words
+//! `continue`; `G0 G1 G4 G17 G21 G38.2–G38.5 G54 G90 G94`; `M0 M2 M30 M62–M66 M68`; words
 //! `X Y Z C F P Q L E N`. Anything else is an error naming line and column.
 //!
 //! Machine model: X/Y are the gripper centre in work coordinates (the part origin at the
@@ -626,7 +626,7 @@ fn parse_line(file: &str, no: usize, text: &str) -> Result<Option<Stmt>> {
                 };
                 let ok = if l == 'G' {
                     [
-                        0.0, 1.0, 17.0, 21.0, 38.2, 38.3, 38.4, 38.5, 54.0, 90.0, 94.0,
+                        0.0, 1.0, 4.0, 17.0, 21.0, 38.2, 38.3, 38.4, 38.5, 54.0, 90.0, 94.0,
                     ]
                     .iter()
                     .any(|g| (g - v).abs() < 1e-9)
@@ -1381,6 +1381,24 @@ impl Machine<'_> {
                     self.analog_out.insert(e as u32, q);
                 }
                 _ => {}
+            }
+        }
+        // G4 P<seconds>: a dwell. The simulated machine does not move meanwhile and its
+        // controller's inputs are always current, so it only checks the word.
+        if let Some(&(_, col)) = gs.iter().find(|(gv, _)| (gv - 4.0).abs() < 1e-9) {
+            let p = vals.iter().find(|v| v.0 == 'P').map(|v| v.1);
+            match p {
+                Some(p) if p.is_finite() && p >= 0.0 => {}
+                _ => {
+                    return Err(self.error(
+                        line,
+                        col,
+                        "G4 needs a P word: the dwell in seconds, 0 or more",
+                    ))
+                }
+            }
+            if vals.iter().any(|v| "XYZC".contains(v.0)) {
+                return Err(self.error(line, col, "G4 takes no axis words"));
             }
         }
         let mut motion = self.motion;

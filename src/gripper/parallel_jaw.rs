@@ -485,29 +485,41 @@ impl Gripper {
         self.status
     }
 
-    /// A straight probe (G38.3) to (x, y, c): moves linearly in control ticks of at most
-    /// `linear_step` / `angular_step` and stops at the first tick whose beam status differs
-    /// from the status at the start. Returns whether it stopped on a change (tripped).
+    /// A straight probe (G38.3) to (x, y, c): moves linearly and reads the beams every
+    /// control tick — every `linear_step` of X/Y travel or `angular_step` of turn, whichever
+    /// comes first: at the fractions k / s of the move (k = 1, 2, …, s = the move's length in
+    /// ticks, the larger of the two), and once more at the target when s is not a whole
+    /// number — and stops at the first tick whose beam status differs from the status at
+    /// the start. Returns whether it stopped on a change (tripped).
+    ///
+    /// The ticks are counted from the start of the move, so a controller that knows only
+    /// where the move started and where the machine is now reads the beams at the same
+    /// poses (the LinuxCNC test's HAL component, `tests/linuxcnc/clampwise_beams.comp`).
     pub fn probe_to(&mut self, x: f64, y: f64, c: f64) -> bool {
         let start = self.pose;
         let s0 = self.status;
         let dxy = ((x - start.x).powi(2) + (y - start.y).powi(2)).sqrt();
         let dc = (c - start.c).abs();
-        let n = ((dxy / self.config.linear_step).ceil())
-            .max((dc / self.config.angular_step).ceil())
-            .max(1.0);
-        let n = if n.is_finite() { n.min(1e9) as u64 } else { 1 };
-        for k in 1..=n {
-            let t = k as f64 / n as f64;
-            self.pose.x = start.x + (x - start.x) * t;
-            self.pose.y = start.y + (y - start.y) * t;
-            self.pose.c = start.c + (c - start.c) * t;
+        let s = (dxy / self.config.linear_step).max(dc / self.config.angular_step);
+        let s = if s.is_finite() { s.min(1e9) } else { 0.0 };
+        let whole = s.floor() as u64;
+        let at = |g: &mut Self, t: f64| {
+            g.pose.x = start.x + (x - start.x) * t;
+            g.pose.y = start.y + (y - start.y) * t;
+            g.pose.c = start.c + (c - start.c) * t;
+        };
+        for k in 1..=whole {
+            at(self, k as f64 / s);
             if self.tick() != s0 {
                 return true;
             }
             if self.over_budget() {
                 return false;
             }
+        }
+        if (whole as f64) < s || whole == 0 {
+            at(self, 1.0);
+            return self.tick() != s0;
         }
         false
     }
@@ -737,23 +749,31 @@ pub fn run_algorithm1(g: &mut Gripper, opts: &RunOptions) -> Run {
             1 | 6 | 2 | 7 => {
                 last_sense = sense;
                 let s = sense as f64 * opts.travel;
-                g.probe_to(p.x + s * cos_deg(p.c), p.y + s * sin_deg(p.c), p.c);
+                if g.probe_to(p.x + s * cos_deg(p.c), p.y + s * sin_deg(p.c), p.c) {
+                    return_to_trip(g);
+                }
             }
             4 | 5 => {
                 last_sense = sense;
                 let s = sense as f64 * opts.travel;
-                g.probe_to(
+                if g.probe_to(
                     p.x + s * cos_deg(backup.c),
                     p.y + s * sin_deg(backup.c),
                     p.c,
-                );
+                ) {
+                    return_to_trip(g);
+                }
             }
             3 => {
                 last_sense = 0;
                 backup = p;
+                let tripped = g.probe_to(p.x, p.y, p.c + dir * opts.turn);
+                if tripped {
+                    return_to_trip(g);
+                }
                 // A full turn that changed no beam is a round part — unless the turn was
                 // cut short by the step budget.
-                if !g.probe_to(p.x, p.y, p.c + dir * opts.turn) && opts.turn >= 360.0 {
+                if !tripped && opts.turn >= 360.0 {
                     ending = if g.over_budget() {
                         Ending::StepBudget
                     } else {
@@ -787,6 +807,14 @@ pub fn run_algorithm1(g: &mut Gripper, opts: &RunOptions) -> Run {
         iterations,
         ticks: g.ticks(),
     }
+}
+
+/// What the program does after a probe that tripped: the machine returns to the latched
+/// trip pose (`G1 X#5061 Y#5062` / `G1 C#5066`, see `formats/program.md`). The simulated
+/// machine is there already; the move reads the beams once more, as the program's does.
+fn return_to_trip(g: &mut Gripper) {
+    let q = g.pose();
+    g.move_to(q.x, q.y, q.c);
 }
 
 /// The gripper before a run: at the machine's home (centre at the part origin,

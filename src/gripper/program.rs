@@ -420,6 +420,13 @@ pub fn num(v: f64) -> String {
     }
 }
 
+/// Dwell (s) before each reading of the beams in the acquisition loop: a controller
+/// samples its inputs once per servo period (LinuxCNC's motion reads them at the start of
+/// its period and reports the end of a move at its end), so a read right at the end of a
+/// move may see the beams of a pose before the stop; a few periods of dwell make it see the
+/// stopped pose.
+pub const SETTLE_S: f64 = 0.005;
+
 /// Meaning of the `#<done>` parameter at the end of acquisition.
 pub const DONE_CODES: [(u8, &str); 5] = [
     (0, "running"),
@@ -541,6 +548,10 @@ pub fn write_program(
         "#<dir> = {}  (current rotation direction: -1 clockwise, 1 counter-clockwise)",
         num(dir)
     );
+    l!(
+        "#<settle> = {}  (dwell before reading the beams, s)",
+        num(SETTLE_S)
+    );
     l!("#<n> = 0  (transitions logged)");
     l!("#<prev> = -1  (state read at the previous iteration)");
     l!("#<e8> = 0  (entries to state 8)");
@@ -584,10 +595,13 @@ pub fn write_program(
     l!("#<bw> = #5399");
     l!("");
     l!("(--- acquisition: Algorithm 1; every action runs until the beam status changes ---)");
+    l!("(A probe that tripped returns to where the change was seen: #5061-#5066, the position)");
+    l!("(latched at the trip; the machine's stopping distance past it depends on feed and decel.)");
     l!("(LOGOPEN,{})", sanitize(&settings.log_file));
     l!("(LOG,transition,x_mm,y_mm,orientation_deg,width_mm,state)");
     l!("o100 while [#<done> EQ 0]");
     l!("  #<iter> = [#<iter> + 1]");
+    l!("  G4 P#<settle>  (let the inputs catch up with the last move)");
     l!("  (read the four beams: 1 = interrupted)");
     for (name, line) in [("a2", io.a2), ("a1", io.a1), ("b1", io.b1), ("b2", io.b2)] {
         l!("  M66 P{line} L0");
@@ -660,10 +674,16 @@ pub fn write_program(
     l!("    (states 1 and 6: move up, towards jaw A)");
     l!("    #<sense> = 1");
     l!("    G38.3 X[#5420 + #<travel> * COS[#5425]] Y[#5421 + #<travel> * SIN[#5425]] F#<feed_xy>");
+    l!("    o142 if [#5070 EQ 1]");
+    l!("      G1 X#5061 Y#5062 F#<feed_xy>  (back to where the beam status changed)");
+    l!("    o142 endif");
     l!("  o140 elseif [#<act> EQ 2 OR #<act> EQ 7]");
     l!("    (states 2 and 7: move down, towards jaw B)");
     l!("    #<sense> = -1");
     l!("    G38.3 X[#5420 - #<travel> * COS[#5425]] Y[#5421 - #<travel> * SIN[#5425]] F#<feed_xy>");
+    l!("    o143 if [#5070 EQ 1]");
+    l!("      G1 X#5061 Y#5062 F#<feed_xy>  (back to where the beam status changed)");
+    l!("    o143 endif");
     l!("  o140 elseif [#<act> EQ 3]");
     l!("    (state 3: remember the pose for back-up, rotate in the current direction)");
     l!("    #<sense> = 0");
@@ -673,14 +693,23 @@ pub fn write_program(
     l!("    M66 E{} L0", io.width_in);
     l!("    #<bw> = #5399");
     l!("    G38.3 C[#5425 + #<dir> * #<turn>] F#<feed_c>");
+    l!("    o144 if [#5070 EQ 1]");
+    l!("      G1 C#5066 F#<feed_c>  (back to where the beam status changed)");
+    l!("    o144 endif");
     l!("  o140 elseif [#<act> EQ 4]");
     l!("    (state 4: move up, parallel to the jaws before the previous rotation)");
     l!("    #<sense> = 1");
     l!("    G38.3 X[#5420 + #<travel> * COS[#<bc>]] Y[#5421 + #<travel> * SIN[#<bc>]] F#<feed_xy>");
+    l!("    o145 if [#5070 EQ 1]");
+    l!("      G1 X#5061 Y#5062 F#<feed_xy>  (back to where the beam status changed)");
+    l!("    o145 endif");
     l!("  o140 elseif [#<act> EQ 5]");
     l!("    (state 5: move down, parallel to the jaws before the previous rotation)");
     l!("    #<sense> = -1");
     l!("    G38.3 X[#5420 - #<travel> * COS[#<bc>]] Y[#5421 - #<travel> * SIN[#<bc>]] F#<feed_xy>");
+    l!("    o146 if [#5070 EQ 1]");
+    l!("      G1 X#5061 Y#5062 F#<feed_xy>  (back to where the beam status changed)");
+    l!("    o146 endif");
     l!("  o140 else");
     l!("    (state 8: on first entry reverse the direction and back up, otherwise stop)");
     l!("    o150 if [#<e8> EQ 0]");
