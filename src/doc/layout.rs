@@ -139,6 +139,11 @@ pub struct LayoutDoc {
     /// The gripper program, when one was written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gripper: Option<GripperResult>,
+    /// Why the job's gripper program was not written although the layout is feasible: the
+    /// gripper cannot grasp the part, or the held part would run into the fixture on its
+    /// way from pick to place.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gripper_problem: Option<GripperProblem>,
     /// Assembly frame → table frame (the scene poses the bodies' meshes by it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub placement: Option<LayoutPose>,
@@ -936,6 +941,49 @@ pub struct GripperResult {
     pub trace: Vec<GripperTraceRow>,
 }
 
+/// What kept the planner from writing the gripper program.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GripperProblemKind {
+    /// Algorithm 1 cannot grasp the part with this gripper (too wide for the jaws, smaller
+    /// than the beams, or a valley the beams cannot resolve), decided before simulating.
+    Refused,
+    /// The simulated acquisition did not end in a grasp (no part, iteration limit, step
+    /// budget, round part).
+    NoGrasp,
+    /// The held part runs into fixture elements on the transfer at the safe height.
+    TransferCollision,
+}
+
+/// Why the gripper program was not written (the layout itself may be fine).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GripperProblem {
+    /// The gripped part's id.
+    pub part: String,
+    /// What went wrong.
+    pub kind: GripperProblemKind,
+    /// In plain words, with what would fix it.
+    pub reason: String,
+    /// For a transfer collision: the elements hit, in the order of the layout.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub collisions: Vec<TransferHit>,
+}
+
+/// An element the held part runs into on the transfer from pick to place.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TransferHit {
+    /// The element's id (`E1`, …).
+    pub element: String,
+    /// Where along the transfer it is first hit: 0 at the pick, 1 over the placement.
+    pub at: f64,
+    /// The gripper centre there, table frame, m.
+    pub centre: [f64; 2],
+    /// How far the element's top reaches above the held part's bottom, m.
+    pub overlap_height: f64,
+}
+
 /// One transition of the simulated acquisition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -1450,6 +1498,7 @@ mod tests {
             projections: vec![],
             twists: vec![],
             gripper: None,
+            gripper_problem: None,
             placement: None,
             mechanics: None,
             force_budget: None,

@@ -11,6 +11,15 @@
 //! - The **placement** moves the part origin to the layout's X/Y/Z and turns it by the
 //!   layout's yaw (C = acquired jaw orientation + yaw).
 //! - Job lengths are in `mechanics.units`, the layout in metres, the gripper in millimetres.
+//!
+//! # What keeps the program from being written
+//! A feasible layout gets no program, but a [`GripperProblem`] in the layout, when
+//! - the gripper cannot grasp the part ([`crate::gripper::feasibility::refusal`]: wider than
+//!   the jaws, smaller than the beams, a valley the beams cannot resolve),
+//! - the simulated acquisition does not end in a grasp, or
+//! - the held part, lifted to the safe height, runs into a fixture element on its straight
+//!   `G0` from pick to place ([`crate::gripper::clearance`]): every element solid whose top
+//!   is above the part's lowest point then, against the part's footprint seen from above.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -18,10 +27,15 @@ use std::path::Path;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::doc::job::{BodyRef, Direction, GripperSpec, JobDoc};
-use crate::doc::layout::{GripperResult, GripperTraceRow, LayoutPart};
+use crate::doc::layout::{
+    ElementSolid, GripperProblem, GripperProblemKind, GripperResult, GripperTraceRow,
+    LayoutElement, LayoutPart, TransferHit,
+};
+use crate::gripper::clearance::{transfer_collisions, Obstacle, Transfer};
 use crate::gripper::diameter::DiameterFunction;
+use crate::gripper::feasibility::refusal;
 use crate::gripper::parallel_jaw::{
-    start_width, GripperConfig, DEFAULT_BEAM_SPACING, DEFAULT_JAW_LENGTH,
+    start_width, Ending, GripperConfig, DEFAULT_BEAM_SPACING, DEFAULT_JAW_LENGTH,
 };
 use crate::gripper::program::{
     gripper_program, num, IoMap, PickSite, PlaceTarget, ProgramSettings,
@@ -33,13 +47,22 @@ use crate::{Error, Result};
 pub const MM_PER_M: f64 = 1000.0;
 /// Default largest jaw opening as a multiple of the part's largest width at the jaw height.
 pub const DEFAULT_OPENING_FACTOR: f64 = 1.5;
-/// Default clearance (mm) of the held part's bottom over the part's own top at the safe
-/// height.
+/// Default clearance (mm) of the held part's bottom, at the safe height, over the part's own
+/// top and over the tallest element of the fixture.
 pub const SAFE_CLEARANCE_MM: f64 = 20.0;
 /// Samples of the diameter function over [0°, 180°) in the layout (every half degree).
 pub const DIAMETER_SAMPLES: usize = 360;
 /// Control ticks per beam spacing: a translation or a closing moves D / this per tick.
 pub const TICKS_PER_BEAM_SPACING: f64 = 20.0;
+/// Largest distance (mm) any point of the held part moves between two poses the transfer
+/// check looks at ([`crate::gripper::clearance::transfer_collisions`]).
+pub const TRANSFER_STEP_MM: f64 = 0.5;
+/// Element solids are shrunk by this (mm) for the transfer check, so that an element that
+/// only touches the placed part (a locator against its face) is not a collision; cylinders
+/// become 32-gons containing the circle this much smaller.
+pub const TOUCH_MM: f64 = 0.05;
+/// Sides of the polygon a cylinder's footprint becomes.
+const CYLINDER_SIDES: usize = 32;
 /// Lengths in the layout are rounded to 1 / this (metres), as the planner rounds them.
 const LENGTH_STEPS: f64 = 1e12;
 /// Angles in the layout are rounded to 1 / this (degrees).
@@ -54,15 +77,28 @@ pub struct PlacedParts<'a> {
     pub parts: &'a [LayoutPart],
     /// Body meshes in the table frame (body order).
     pub world_meshes: &'a [TriMesh],
+    /// The layout's elements (what the held part must clear on its way in).
+    pub elements: &'a [LayoutElement],
 }
 
-/// The program text and its summary for the job's `[gripper]`, or `None` when the plan
-/// has no pose to place the part in (infeasible).
+/// What the gripper stage of a plan produced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GripperOutcome {
+    /// The layout is infeasible: there is no pose to place the part in.
+    NoPlacement,
+    /// The program text and the layout's summary of it.
+    Program(String, GripperResult),
+    /// No program: the gripper cannot do it (recorded in the layout).
+    Problem(GripperProblem),
+}
+
+/// The program text and its summary for the job's `[gripper]`, or why there is none (an
+/// infeasible layout; a part the gripper cannot grasp; a transfer into the fixture).
 pub fn gripper_outputs(
     placed: &PlacedParts<'_>,
     job: &JobDoc,
     job_file: &Path,
-) -> Result<Option<(String, GripperResult)>> {
+) -> Result<GripperOutcome> {
     let Some(spec) = &job.gripper else {
         return Err(Error::input(
             job_file,
@@ -72,7 +108,7 @@ pub fn gripper_outputs(
         .with_hint("add a [gripper] section or leave program.ngc out of outputs.files"));
     };
     if !placed.feasible {
-        return Ok(None);
+        return Ok(GripperOutcome::NoPlacement);
     }
     let units = job.mechanics.units;
     let unit_name = units.name();
@@ -202,6 +238,18 @@ pub fn gripper_outputs(
             ),
         ));
     }
+    if let Some(r) = refusal(&mm, &cfg) {
+        return Ok(GripperOutcome::Problem(GripperProblem {
+            part: lp.id.clone(),
+            kind: GripperProblemKind::Refused,
+            reason: format!(
+                "the gripper cannot grasp part `{}` at its cross-section {} above the table: {r}",
+                lp.id,
+                in_job(jaw_z * MM_PER_M)
+            ),
+            collisions: Vec::new(),
+        }));
+    }
     let io = IoMap::default()
         .with_overrides(&spec.io)
         .map_err(|problems| {
@@ -224,9 +272,13 @@ pub fn gripper_outputs(
 
     // Heights (mm above the table) and the pick site.
     let top = hi * MM_PER_M;
+    // By default the held part's bottom passes SAFE_CLEARANCE_MM over its own top and over
+    // the tallest element of the fixture it goes into.
+    let obstacles = obstacles(placed.elements);
+    let tallest = obstacles.iter().map(|o| o.top).fold(top, f64::max);
     let safe_z = match spec.safe_height {
         Some(h) => h * mm_per_job,
-        None => top + (jaw_z - lo) * MM_PER_M + SAFE_CLEARANCE_MM,
+        None => tallest + (jaw_z - lo) * MM_PER_M + SAFE_CLEARANCE_MM,
     };
     if safe_z <= top {
         return Err(bad(
@@ -311,8 +363,157 @@ pub fn gripper_outputs(
         &settings,
         Some(&place),
     )?;
+    if gp.run.ending != Ending::Stopped {
+        return Ok(GripperOutcome::Problem(GripperProblem {
+            part: lp.id.clone(),
+            kind: GripperProblemKind::NoGrasp,
+            reason: format!(
+                "the simulated acquisition of part `{}` did not end in a grasp ({}) after {} transitions: the program would not pick the part",
+                lp.id,
+                ending_words(gp.run.ending),
+                gp.run.transitions.len()
+            ),
+            collisions: Vec::new(),
+        }));
+    }
+
+    // The transfer at the safe height: from the grasp to over the placement.
+    let fp = gp.run.final_pose;
+    let (gx, gy) = (fp.x - pick.x, fp.y - pick.y);
+    let phi = place.orientation_deg.to_radians();
+    let (tx, ty) = (origin.x * MM_PER_M, origin.y * MM_PER_M);
+    let transfer = Transfer {
+        from: Vector2::new(fp.x, fp.y),
+        from_c: fp.c,
+        to: Vector2::new(
+            tx + gx * phi.cos() - gy * phi.sin(),
+            ty + gx * phi.sin() + gy * phi.cos(),
+        ),
+        to_c: fp.c + place.orientation_deg,
+        bottom: lo * MM_PER_M + (safe_z - jaw_z * MM_PER_M),
+    };
+    let footprint: Vec<Vector2<f64>> = meshes
+        .iter()
+        .flat_map(|m| m.vertices.iter())
+        .map(|v| Vector2::new(v.x * MM_PER_M + pick.x, v.y * MM_PER_M + pick.y))
+        .collect();
+    let mut hits = transfer_collisions(&footprint, &transfer, &obstacles, TRANSFER_STEP_MM);
+    // An element of several solids is hit once: where the first of them is.
+    let mut seen = std::collections::BTreeSet::new();
+    hits.retain(|h| seen.insert(h.id.clone()));
+    if !hits.is_empty() {
+        let tallest = obstacles
+            .iter()
+            .filter(|o| hits.iter().any(|h| h.id == o.id))
+            .map(|o| o.top)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let clear_z = tallest + (jaw_z - lo) * MM_PER_M;
+        let names: Vec<String> = hits
+            .iter()
+            .map(|h| {
+                format!(
+                    "{} ({} above the part's bottom, {:.0} % of the way)",
+                    h.id,
+                    in_job(h.overlap_height),
+                    100.0 * h.at
+                )
+            })
+            .collect();
+        return Ok(GripperOutcome::Problem(GripperProblem {
+            part: lp.id.clone(),
+            kind: GripperProblemKind::TransferCollision,
+            reason: format!(
+                "the held part `{}` runs into {} on its way from the pick site to the fixture at the safe height {} (its bottom at {}): raise gripper.safe_height above {}, or move gripper.pick",
+                lp.id,
+                names.join(", "),
+                in_job(safe_z),
+                in_job(transfer.bottom),
+                in_job(clear_z)
+            ),
+            collisions: hits
+                .iter()
+                .map(|h| TransferHit {
+                    element: h.id.clone(),
+                    at: clean(h.at, ANGLE_STEPS),
+                    centre: [m_of(h.centre.x), m_of(h.centre.y)],
+                    overlap_height: m_of(h.overlap_height),
+                })
+                .collect(),
+        }));
+    }
     let result = summary(&gp.run, &diam, &cfg, &lp.id, spec, direction);
-    Ok(Some((gp.text, result)))
+    Ok(GripperOutcome::Program(gp.text, result))
+}
+
+/// Millimetres to the layout's metres, rounded as the layout rounds lengths.
+fn m_of(mm: f64) -> f64 {
+    clean(mm / MM_PER_M, LENGTH_STEPS)
+}
+
+/// How a run ended, for a message.
+fn ending_words(e: Ending) -> &'static str {
+    match e {
+        Ending::Stopped => "stopped in a grasp orientation",
+        Ending::NoPart => "the jaws closed without a beam changing: no part between them",
+        Ending::IterationLimit => "the iteration limit was reached",
+        Ending::StepBudget => "the step budget was exhausted",
+        Ending::Round => "the part is round at the jaws' height: no valley to stop in",
+    }
+}
+
+/// The layout's elements as obstacles of the transfer (table frame, mm): each solid's
+/// footprint, shrunk by [`TOUCH_MM`], with the height of its top.
+pub fn obstacles(elements: &[LayoutElement]) -> Vec<Obstacle> {
+    let mut out = Vec::new();
+    for e in elements {
+        let a = e.orientation_deg.to_radians();
+        let (ca, sa) = (a.cos(), a.sin());
+        let base = Vector2::new(e.position[0], e.position[1]) * MM_PER_M;
+        let world = |x: f64, y: f64| base + Vector2::new(ca * x - sa * y, sa * x + ca * y);
+        for s in &e.solids {
+            let (footprint, top) = match *s {
+                ElementSolid::Cylinder {
+                    radius,
+                    height,
+                    center,
+                } => {
+                    let r = radius * MM_PER_M - TOUCH_MM;
+                    if r <= 0.0 {
+                        continue;
+                    }
+                    // A regular polygon whose inscribed circle has radius r.
+                    let rv = r / (PI / CYLINDER_SIDES as f64).cos();
+                    let (cx, cy) = (center[0] * MM_PER_M, center[1] * MM_PER_M);
+                    let pts = (0..CYLINDER_SIDES)
+                        .map(|k| {
+                            let t = 2.0 * PI * k as f64 / CYLINDER_SIDES as f64;
+                            world(cx + rv * t.cos(), cy + rv * t.sin())
+                        })
+                        .collect();
+                    (pts, (center[2] + 0.5 * height) * MM_PER_M)
+                }
+                ElementSolid::Box { size, center } => {
+                    let hx = 0.5 * size[0] * MM_PER_M - TOUCH_MM;
+                    let hy = 0.5 * size[1] * MM_PER_M - TOUCH_MM;
+                    if hx <= 0.0 || hy <= 0.0 {
+                        continue;
+                    }
+                    let (cx, cy) = (center[0] * MM_PER_M, center[1] * MM_PER_M);
+                    let pts = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                        .iter()
+                        .map(|(sx, sy)| world(cx + sx * hx, cy + sy * hy))
+                        .collect();
+                    (pts, (center[2] + 0.5 * size[2]) * MM_PER_M)
+                }
+            };
+            out.push(Obstacle {
+                id: e.id.clone(),
+                footprint,
+                top: top + e.position[2] * MM_PER_M,
+            });
+        }
+    }
+    out
 }
 
 /// The layout part the gripper picks: `gripper.part` as a part id or a body index (the

@@ -11,6 +11,7 @@ mod fixturing;
 mod grasp;
 mod gripper;
 mod gripper_limits;
+mod gripper_plan;
 mod hostile;
 mod linuxcnc;
 mod measure;
