@@ -1,27 +1,29 @@
 //! Issue 17: the gripper programs on a real controller. LinuxCNC (Debian `linuxcnc-uspace`)
 //! runs headless with the simulated mill of `tests/linuxcnc/` — a test UI as its display and
-//! a HAL component that plays the beams from the part outline — and must end where our
-//! simulator ends: in the same final state, final C and X/Y within the latency bound.
+//! a realtime HAL component (`clampwise_beams.comp`, built with `halcompile` from
+//! `linuxcnc-uspace-dev`) that plays the beams from the part outline every servo period —
+//! and must do what our simulator does: the same transitions (count and states), the same
+//! final C and X/Y.
 //!
-//! Transition counts are printed, not compared: the stops of LinuxCNC's probing moves lie up
-//! to the latency past the simulator's (a control tick), and Algorithm 1's oscillation near
-//! a valley (translations and forced closes of one tick each) then takes fewer, longer
-//! steps — the runs measured here take 20–75 % of the simulator's transitions and still end
-//! at the same grasp. Equal counts need a controller that stops within a tick (an RT HAL
-//! component, which Debian's package cannot build without `linuxcnc-uspace-dev`).
-//!
-//! The latency bound: a probing move stops [`LATENCY_S`] after the beam status changes at
-//! worst (the user-space component's cycle, two servo periods and the stop), so a stop lies
-//! up to feed × latency past where the simulator stops, plus the simulator's own control
-//! tick. Final C: within `feed_c × LATENCY_S + 2 × angular_step`; final X/Y: within
-//! `feed_xy × LATENCY_S × XY_MOVES + 2 × linear_step` (errors of the last few translations
-//! along different directions add up).
+//! Why this can be exact: our simulator reads the beams in control ticks counted from the
+//! start of each probing move (every `linear_step` of travel or `angular_step` of turn), and
+//! so does the component, for every tick the machine has passed since the last servo period
+//! however fast it moves; at the first tick whose status differs it raises the probe and
+//! holds that tick's pose on the joint feedback, so motion latches it as the probed position
+//! (#5061–#5066), and the program returns there after every probe that tripped. So the
+//! machine's stopping distance past the trip (feed × one servo period plus the deceleration)
+//! never enters the next move, and the latency bound is zero ticks: final C and X/Y agree to
+//! floating-point rounding ([`EXACT_MM`], [`EXACT_DEG`]) and the transition logs agree row for
+//! row. (A user-space component, as before, tripped about 3 ms × feed late and skipped the
+//! tick-sized back-and-forth near a valley: 20–75 % of the transitions.)
 
 use crate::common::{clampwise, have_external, root, stderr};
 use crate::gripper::random_polygon;
 use clampwise::gripper::interp::{parse_trace, run_program, Program};
 use clampwise::gripper::parallel_jaw::{home, Gripper, GripperConfig};
-use clampwise::gripper::program::{gripper_program, GripperHeader, IoMap, ProgramSettings};
+use clampwise::gripper::program::{
+    gripper_program, GripperHeader, IoMap, PickSite, ProgramSettings,
+};
 use clampwise::part::Polygon;
 use nalgebra::Vector2;
 use rand::{Rng, SeedableRng};
@@ -31,29 +33,33 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-/// Worst delay from a beam change to the stop of a probing move (s): the component's cycle,
-/// two servo periods and the stop take about 3 ms on an idle machine; the final C of runs on
-/// a machine loaded to 18 on 2 cores was off by up to 17 ms × feed (after a run's last
-/// probes, whose starts depend on the earlier stops).
-const LATENCY_S: f64 = 0.025;
-/// Translations whose overshoots may add up in the final X/Y.
-const XY_MOVES: f64 = 4.0;
-/// Feeds of the test programs (mm/min, deg/min): high, so that the whole test is short.
-const FEED_XY: f64 = 1200.0;
-const FEED_C: f64 = 3600.0;
+/// Largest difference in the final X/Y (mm) between LinuxCNC and our simulator: both end
+/// on the same control ticks, so only floating-point rounding (the trajectory planner's
+/// segment end points, the probe latch through the kinematics) separates them.
+const EXACT_MM: f64 = 1e-6;
+/// Largest difference in the final C (degrees); see [`EXACT_MM`].
+const EXACT_DEG: f64 = 1e-6;
+/// Feeds of the test programs (mm/min, deg/min): high, so that the whole test is short. The
+/// component reads every tick the machine passed, so a feed of several ticks per servo
+/// period changes nothing but the stopping distance, which the program undoes.
+const FEED_XY: f64 = 6000.0;
+const FEED_C: f64 = 36000.0;
 const FEED_Z: f64 = 20000.0;
 /// Waits on the controller time out after this (s): a missed handshake fails fast.
 const WAIT_TIMEOUT: f64 = 3.0;
 /// The whole LinuxCNC run may take this long before it is killed.
-const RUN_TIMEOUT: Duration = Duration::from_secs(280);
-/// One LinuxCNC per machine: every run takes this lock (`flock`).
+const RUN_TIMEOUT: Duration = Duration::from_secs(1200);
+/// One LinuxCNC per machine: every run (and the build of the component, which installs it
+/// into LinuxCNC's module folder) takes this lock (`flock`).
 const LOCK: &str = "/tmp/clampwise-linuxcnc.lock";
+/// The realtime HAL component of the harness (`tests/linuxcnc/`).
+const COMPONENT: &str = "clampwise_beams.comp";
 
 fn linuxcnc_available() -> bool {
     let ok = |c: &mut Command| c.output().is_ok_and(|o| o.status.success());
     ok(Command::new("sh").args([
         "-c",
-        "command -v linuxcnc && command -v halrun && command -v flock",
+        "command -v linuxcnc && command -v halrun && command -v halcompile && command -v flock",
     ])) && ok(Command::new("/usr/bin/python3").args(["-c", "import linuxcnc, hal"]))
 }
 
@@ -64,9 +70,6 @@ struct Expected {
     end: [f64; 3],
     /// The transition log (numeric rows).
     trace: Vec<Vec<f64>>,
-    /// Feeds the program probes with (mm/min, deg/min).
-    feed_xy: f64,
-    feed_c: f64,
     config: GripperConfig,
     /// The controller's I/O map.
     io: IoMap,
@@ -117,13 +120,17 @@ fn simulate(
             .map(|p| p.1)
             .unwrap_or_else(|| panic!("{name}: no #<{n}>"))
     };
+    // The programs run with the test's feeds (the examples' through `fast`).
+    assert_eq!(
+        (param("feed_xy"), param("feed_c"), param("feed_z")),
+        (FEED_XY, FEED_C, FEED_Z),
+        "{name}"
+    );
     let p = out.final_pose;
     (
         Expected {
             end: [p.x, p.y, p.c],
             trace: parse_trace(&out.log.join("\n")),
-            feed_xy: param("feed_xy"),
-            feed_c: param("feed_c"),
             config: cfg,
             io: io.clone(),
         },
@@ -207,26 +214,47 @@ fn example_jobs(dir: &Path) -> Vec<Job> {
     jobs
 }
 
-/// Random programs LinuxCNC runs: at most this many, of the candidates (12 random profiles ×
-/// 3 start orientations) whose simulated run has at most [`MAX_TRANSITIONS`] transitions —
-/// LinuxCNC takes about 30 ms per loop iteration (its `M66` reads wait for the motion queue),
-/// so a run of 2000 transitions takes a minute.
-const MAX_RANDOM_RUNS: usize = 6;
-/// See [`MAX_RANDOM_RUNS`].
-const MAX_TRANSITIONS: usize = 450;
+/// The random profiles and the start orientations of each.
+const RANDOM_PROFILES: usize = 12;
+const ORIENTATIONS: usize = 3;
+
+/// The gripper of the random programs: the default one with control ticks of D / 8 and
+/// 0.2° (the examples keep the planner's D / 20 and 0.05°). Algorithm 1's back-and-forth
+/// near a valley takes about one transition per tick, and LinuxCNC needs some 12 ms per
+/// loop iteration (its `M66` reads wait for the motion queue), so coarser ticks keep the
+/// 36 runs to a few minutes; the comparison is exact whatever the tick.
+fn random_config() -> GripperConfig {
+    let d = GripperConfig::default();
+    GripperConfig {
+        linear_step: d.beam_spacing / 8.0,
+        angular_step: 0.2,
+        ..d
+    }
+}
+
+/// Where the random parts wait (mm). Off the work origin: LinuxCNC 2.9 once returned a
+/// probed Y of 0 where the component latched −6.3·10⁻⁵ mm (one of some 12 000 trips, the
+/// only one within 10⁻⁴ mm of zero; not traced further), so the parts stay clear of the
+/// axes' zeros.
+const PICK: PickSite = PickSite {
+    x: 200.0,
+    y: 150.0,
+    z: 0.0,
+};
 
 /// 12 random profiles × 3 start orientations, programs written by `gripper_program`.
 fn random_jobs() -> Vec<Job> {
     let mut rng = ChaCha8Rng::seed_from_u64(1717);
-    let cfg = GripperConfig::default();
+    let cfg = random_config();
     let mut jobs = Vec::new();
-    for i in 0..12 {
+    for i in 0..RANDOM_PROFILES {
         let part = random_polygon(&mut rng, i % 3 != 0);
         let base = rng.random_range(0.0..360.0);
-        for k in 0..3 {
+        for k in 0..ORIENTATIONS {
             let theta0 = base + 120.0 * k as f64;
             let log_file = format!("random-{i}-{k}.log");
             let settings = ProgramSettings {
+                pick: PICK,
                 feed_xy: FEED_XY,
                 feed_c: FEED_C,
                 feed_z: FEED_Z,
@@ -240,11 +268,7 @@ fn random_jobs() -> Vec<Job> {
                 .expect("program");
             let name = format!("random {i} θ0 {theta0:.1}");
             let (expected, part_mm) =
-                simulate(&name, &gp.text, &part, (0.0, 0.0), &IoMap::default());
-            eprintln!("{name}: {} transitions simulated", expected.trace.len());
-            if expected.trace.len() > MAX_TRANSITIONS || jobs.len() >= MAX_RANDOM_RUNS {
-                continue;
-            }
+                simulate(&name, &gp.text, &part, (PICK.x, PICK.y), &IoMap::default());
             jobs.push(Job {
                 name,
                 text: gp.text,
@@ -267,41 +291,76 @@ struct CncResult {
     log: Vec<String>,
     errors: Vec<String>,
     seconds: f64,
+    /// Runs of the program (LinuxCNC 2.9's "Queue is not empty after probing" race under
+    /// load makes the UI run it again) and what ended the earlier ones.
+    attempts: u32,
+    retried_after: Vec<String>,
 }
 
-/// Runs every job in one LinuxCNC session; returns the UI's results in job order.
-fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> Vec<CncResult> {
+/// The component's jobs file (`clampwise_beams.comp`, `load_jobs`): numbers in Rust's
+/// shortest round-trip form, which C's `strtod` reads back to the same `f64`.
+fn jobs_file(jobs: &[Job]) -> String {
+    let mut t = format!("clampwise-cnc-jobs 1 {}\n", jobs.len());
+    for j in jobs {
+        let c = &j.expected.config;
+        let io = &j.expected.io;
+        t += &format!(
+            "{} {:?} {:?} {:?} {:?} {:?} {:?} {:?}\n",
+            j.part_mm.len(),
+            c.beam_spacing,
+            c.beam_inset,
+            c.jaw_length,
+            c.max_width,
+            c.min_width,
+            c.linear_step,
+            c.angular_step
+        );
+        t += &format!(
+            "{} {} {} {} {} {} {} {} {} {}\n",
+            io.open,
+            io.close,
+            io.close_until_change,
+            io.width_out,
+            io.a2,
+            io.a1,
+            io.b1,
+            io.b2,
+            io.changed,
+            io.width_in
+        );
+        for p in &j.part_mm {
+            t += &format!("{:?} {:?}\n", p.x, p.y);
+        }
+    }
+    t
+}
+
+/// Runs every job in one LinuxCNC session (after building and installing the component,
+/// under the same lock); returns the UI's results in job order and the session's seconds.
+fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> (Vec<CncResult>, f64) {
     let run = dir.join("cnc");
     std::fs::create_dir_all(&run).unwrap();
-    for f in ["gripper.ini", "gripper.hal", "beams.py", "ui.py", "sim.tbl"] {
+    for f in ["gripper.hal", "ui.py", "sim.tbl", COMPONENT] {
         std::fs::copy(root().join("tests/linuxcnc").join(f), run.join(f)).unwrap();
     }
     std::fs::write(run.join("sim.var"), "").unwrap();
+    let components = run.join("jobs.txt");
+    std::fs::write(&components, jobs_file(jobs)).unwrap();
+    let ini = std::fs::read_to_string(root().join("tests/linuxcnc/gripper.ini")).unwrap();
+    assert!(ini.contains("\nJOBS = jobs.txt\n"));
+    let ini = ini.replace(
+        "\nJOBS = jobs.txt\n",
+        &format!("\nJOBS = {}\n", components.display()),
+    );
+    std::fs::write(run.join("gripper.ini"), ini).unwrap();
     let mut list = Vec::new();
     for (k, j) in jobs.iter().enumerate() {
         let program = format!("job-{k}.ngc");
         std::fs::write(run.join(&program), &j.text).unwrap();
-        let c = &j.expected.config;
-        let io = &j.expected.io;
-        list.push(serde_json::json!({
-            "program": program,
-            "io": {
-                "open": io.open, "close": io.close, "close_until_change": io.close_until_change,
-                "follow": io.follow, "width_out": io.width_out, "a2": io.a2, "a1": io.a1,
-                "b1": io.b1, "b2": io.b2, "changed": io.changed, "width_in": io.width_in,
-            },
-            "log_file": j.log_file,
-            "part_mm": j.part_mm.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
-            "beam_spacing": c.beam_spacing,
-            "beam_inset": c.beam_inset,
-            "jaw_length": c.jaw_length,
-            "max_width": c.max_width,
-            "min_width": c.min_width,
-            "linear_step": c.linear_step,
-        }));
+        list.push(serde_json::json!({ "program": program, "log_file": j.log_file }));
     }
-    let jobs_file = run.join("jobs.json");
-    std::fs::write(&jobs_file, serde_json::json!({ "jobs": list }).to_string()).unwrap();
+    let jobs_json = run.join("jobs.json");
+    std::fs::write(&jobs_json, serde_json::json!({ "jobs": list }).to_string()).unwrap();
     // RTAPI wants a non-zero uid and its socket in a folder that uid can write.
     let uid = String::from_utf8(Command::new("id").arg("-u").output().unwrap().stdout)
         .unwrap()
@@ -317,14 +376,19 @@ fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> Vec<CncResult> {
         .args(["a+rwx", run.to_str().unwrap()])
         .output();
     let results = run.join("results.json");
+    // The component is built once per run, under the lock: `halcompile --install` puts it
+    // where uspace's `loadrt` looks (LinuxCNC's module folder; it refuses paths).
+    let script = format!(
+        "halcompile --install {COMPONENT} > halcompile.out 2>&1 || {{ cat halcompile.out; exit 97; }}; exec linuxcnc -r gripper.ini"
+    );
     let mut child = Command::new("flock")
-        .args([LOCK, "linuxcnc", "-r", "gripper.ini"])
+        .args([LOCK, "sh", "-c", &script])
         .current_dir(&run)
         .env("RTAPI_UID", &uid)
         .env("RTAPI_FIFO_PATH", fifo.join("rtapi.sock"))
-        .env("CLAMPWISE_CNC_JOBS", &jobs_file)
+        .env("CLAMPWISE_CNC_JOBS", &jobs_json)
         .env("CLAMPWISE_CNC_RESULTS", &results)
-        .env("CLAMPWISE_CNC_JOB_TIMEOUT", "120")
+        .env("CLAMPWISE_CNC_JOB_TIMEOUT", "300")
         .stdin(std::process::Stdio::null())
         .stdout(std::fs::File::create(run.join("linuxcnc.out")).unwrap())
         .stderr(std::fs::File::create(run.join("linuxcnc.err")).unwrap())
@@ -343,31 +407,45 @@ fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> Vec<CncResult> {
         std::thread::sleep(Duration::from_millis(100));
     };
     let said = std::fs::read_to_string(run.join("linuxcnc.out")).unwrap_or_default();
-    if status.is_none() {
-        // A killed run leaves HAL behind: unload it for the next one.
-        let _ = Command::new("halrun")
-            .arg("-U")
-            .env("RTAPI_UID", &uid)
-            .env("RTAPI_FIFO_PATH", fifo.join("rtapi.sock"))
-            .output();
-        panic!("LinuxCNC did not finish within {RUN_TIMEOUT:?}:\n{said}");
+    let err = std::fs::read_to_string(run.join("linuxcnc.err")).unwrap_or_default();
+    match status {
+        None => {
+            // A killed run leaves HAL behind: unload it for the next one.
+            let _ = Command::new("halrun")
+                .arg("-U")
+                .env("RTAPI_UID", &uid)
+                .env("RTAPI_FIFO_PATH", fifo.join("rtapi.sock"))
+                .output();
+            panic!("LinuxCNC did not finish within {RUN_TIMEOUT:?}:\n{said}\n{err}");
+        }
+        Some(s) if s.code() == Some(97) => {
+            panic!("halcompile could not build {COMPONENT}:\n{said}")
+        }
+        Some(_) => {}
     }
-    eprintln!(
-        "LinuxCNC ran {} programs in {:.1} s",
-        jobs.len(),
-        t.elapsed().as_secs_f64()
-    );
+    let secs = t.elapsed().as_secs_f64();
+    eprintln!("LinuxCNC ran {} programs in {secs:.1} s", jobs.len());
     let text = std::fs::read_to_string(&results)
-        .unwrap_or_else(|_| panic!("no results from the test UI:\n{said}"));
+        .unwrap_or_else(|_| panic!("no results from the test UI:\n{said}\n{err}"));
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    serde_json::from_value(v["jobs"].clone()).unwrap()
+    (serde_json::from_value(v["jobs"].clone()).unwrap(), secs)
 }
 
-/// Largest C and X/Y differences and the check against the latency bound.
+/// The transition logs compared row by row (state exactly, pose to [`EXACT_MM`] /
+/// [`EXACT_DEG`]) and the final C and X/Y; returns the largest differences.
 fn check(job: &Job, r: &CncResult) -> Result<(f64, f64), String> {
     let e = &job.expected;
     if !r.ok || !r.errors.is_empty() {
-        return Err(format!("did not run cleanly: {:?}", r.errors));
+        return Err(format!(
+            "did not run cleanly ({} attempt(s), earlier: {:?}): {:?}",
+            r.attempts, r.retried_after, r.errors
+        ));
+    }
+    if r.attempts > 1 {
+        eprintln!(
+            "{}: run again after LinuxCNC's probe race: {:?}",
+            job.name, r.retried_after
+        );
     }
     let trace = parse_trace(&r.log.join("\n"));
     eprintln!(
@@ -377,61 +455,64 @@ fn check(job: &Job, r: &CncResult) -> Result<(f64, f64), String> {
         e.trace.len(),
         r.seconds
     );
-    if trace.is_empty()
-        || trace.last().and_then(|t| t.last()) != e.trace.last().and_then(|t| t.last())
-    {
+    for (k, (a, b)) in trace.iter().zip(&e.trace).enumerate() {
+        // Rows: n, x, y, orientation, width, state.
+        let close = a.len() == 6
+            && b.len() == 6
+            && a[0] == b[0]
+            && a[5] == b[5]
+            && (a[1] - b[1]).abs() <= EXACT_MM
+            && (a[2] - b[2]).abs() <= EXACT_MM
+            && (a[3] - b[3]).abs() <= EXACT_DEG
+            && (a[4] - b[4]).abs() <= EXACT_MM;
+        if !close {
+            return Err(format!(
+                "transition {} differs: {a:?} on LinuxCNC, {b:?} simulated",
+                k + 1
+            ));
+        }
+    }
+    if trace.len() != e.trace.len() {
         return Err(format!(
-            "the last state differs: {:?} vs {:?}",
-            trace.last(),
-            e.trace.last()
+            "{} transitions on LinuxCNC, {} simulated",
+            trace.len(),
+            e.trace.len()
         ));
     }
     let dc = (r.end[3] - e.end[2]).abs();
     let dxy = ((r.end[0] - e.end[0]).powi(2) + (r.end[1] - e.end[1]).powi(2)).sqrt();
-    let bound_c = e.feed_c / 60.0 * LATENCY_S + 2.0 * e.config.angular_step;
-    let bound_xy = e.feed_xy / 60.0 * LATENCY_S * XY_MOVES + 2.0 * e.config.linear_step;
-    if dc > bound_c {
+    if dc > EXACT_DEG || dc.is_nan() {
         return Err(format!(
-            "final C {} vs {}: off by {dc:.4}° > {bound_c:.4}°",
+            "final C {} vs {}: off by {dc:e}° > {EXACT_DEG:e}°",
             r.end[3], e.end[2]
         ));
     }
-    if dxy > bound_xy {
+    if dxy > EXACT_MM || dxy.is_nan() {
         return Err(format!(
-            "final X/Y ({}, {}) vs ({}, {}): off by {dxy:.4} mm > {bound_xy:.4} mm",
+            "final X/Y ({}, {}) vs ({}, {}): off by {dxy:e} mm > {EXACT_MM:e} mm",
             r.end[0], r.end[1], e.end[0], e.end[1]
         ));
     }
     Ok((dc, dxy))
 }
 
-/// The LinuxCNC comparison is timing-sensitive (a user-space HAL component trips about
-/// feed × 1.5 ms late, more on a loaded machine: one run at load 5 ended the profile example
-/// in another valley), so it runs only when asked: `CLAMPWISE_LINUXCNC=1`.
-pub const LINUXCNC_OPT_IN: &str = "CLAMPWISE_LINUXCNC";
-
 #[test]
 fn linuxcnc_runs_the_gripper_programs_as_our_simulator_does() {
-    if std::env::var_os(LINUXCNC_OPT_IN).is_none() {
-        println!(
-            "SKIPPED: the LinuxCNC comparison is timing-sensitive under load; set {LINUXCNC_OPT_IN}=1 to run it (on a quiet machine)"
-        );
-        return;
-    }
     if !have_external(
-        "LinuxCNC (apt-get install linuxcnc-uspace)",
+        "LinuxCNC with halcompile (apt-get install linuxcnc-uspace linuxcnc-uspace-dev)",
         linuxcnc_available(),
     ) {
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let mut jobs = example_jobs(dir.path());
+    // The run folder stays when the test fails (its logs say what LinuxCNC did), and with
+    // CLAMPWISE_CNC_KEEP=1.
+    let dir = std::env::temp_dir().join(format!("clampwise-cnc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    eprintln!("LinuxCNC run folder: {}", dir.display());
+    let mut jobs = example_jobs(&dir);
     jobs.extend(random_jobs());
-    assert!(
-        jobs.len() >= 2 + 3,
-        "too few short random runs: {}",
-        jobs.len() - 2
-    );
+    assert_eq!(jobs.len(), 2 + RANDOM_PROFILES * ORIENTATIONS);
     // A deliberately wrong program: the C probe turns against the current direction. Its
     // expected result is the correct program's, so the check must fail on it. Of the random
     // jobs, the first whose flipped program our own simulator ends elsewhere.
@@ -456,7 +537,7 @@ fn linuxcnc_runs_the_gripper_programs_as_our_simulator_does() {
             );
             let out = run_program(&prog, &mut g, &right.expected.io, (0.0, 0.0)).ok()?;
             let apart = (out.final_pose.c - right.expected.end[2]).abs() > 5.0
-                && out.log.len() < 2 * MAX_TRANSITIONS;
+                && out.log.len() < 2 * right.expected.trace.len().max(100);
             apart.then(|| Job {
                 name: format!("{} with the C probe flipped", right.name),
                 text,
@@ -467,9 +548,20 @@ fn linuxcnc_runs_the_gripper_programs_as_our_simulator_does() {
         })
         .expect("a random job whose flipped program ends elsewhere");
     jobs.push(wrong);
-    let results = run_linuxcnc(dir.path(), &jobs);
+    // To look into a failure: CLAMPWISE_CNC_ONLY=<part of a job's name> runs only the jobs
+    // named so (and the flipped one).
+    if let Ok(only) = std::env::var("CLAMPWISE_CNC_ONLY") {
+        let n = jobs.len();
+        let mut k = 0;
+        jobs.retain(|j| {
+            k += 1;
+            k == n || j.name.contains(&only)
+        });
+    }
+    let (results, secs) = run_linuxcnc(&dir, &jobs);
     assert_eq!(results.len(), jobs.len());
     let (mut worst_c, mut worst_xy, mut failures) = (0.0f64, 0.0f64, Vec::new());
+    let mut transitions = 0;
     let n = jobs.len();
     for (k, (job, r)) in jobs.iter().zip(&results).enumerate() {
         let verdict = check(job, r);
@@ -491,13 +583,24 @@ fn linuxcnc_runs_the_gripper_programs_as_our_simulator_does() {
             Ok((dc, dxy)) => {
                 worst_c = worst_c.max(dc);
                 worst_xy = worst_xy.max(dxy);
+                transitions += job.expected.trace.len();
             }
             Err(why) => failures.push(format!("{} ({:.1} s): {why}", job.name, r.seconds)),
         }
     }
     eprintln!(
-        "LinuxCNC vs simulate on {} programs: largest final C difference {worst_c:.4}°, X/Y {worst_xy:.4} mm",
-        n - 1
+        "LinuxCNC vs simulate on {} programs ({} transitions, all equal: {}) in {secs:.1} s: largest final C difference {worst_c:e}°, X/Y {worst_xy:e} mm",
+        n - 1,
+        transitions,
+        failures.is_empty()
     );
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{}\n(run folder kept: {})",
+        failures.join("\n"),
+        dir.display()
+    );
+    if std::env::var_os("CLAMPWISE_CNC_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -2,8 +2,8 @@
 """Test UI for LinuxCNC ([DISPLAY] DISPLAY): runs the jobs of $CLAMPWISE_CNC_JOBS.
 
 With linuxcnc.command() and linuxcnc.stat(): takes the machine out of E-stop, turns it on,
-homes every joint, then for each job selects its part in the `beams` component (halcmd
-setp beams.job N, waits for beams.loaded), opens and runs its program, waits until the
+homes every joint, then for each job selects its part in the `clampwise-beams` component
+(halcmd setp clampwise-beams.job N, waits for clampwise-beams.loaded), opens and runs its program, waits until the
 interpreter is idle, and records the final position (X Y Z C, work = machine coordinates:
 no offsets), the last probe result, the program's transition log and any operator errors.
 The results go to $CLAMPWISE_CNC_RESULTS as JSON and a line per job to stdout. When it
@@ -95,19 +95,26 @@ def main():
     errors(e)
     results = []
     for k, job in enumerate(jobs):
-        halcmd("setp", "beams.job", str(k))
-        wait("beams.loaded", lambda: halcmd("getp", "beams.loaded") == str(k), 10, s)
+        halcmd("setp", "clampwise-beams.job", str(k))
+        wait("clampwise-beams.loaded", lambda: halcmd("getp", "clampwise-beams.loaded") == str(k), 10, s)
         log = job.get("log_file")
         if log and os.path.exists(log):
             os.remove(log)
         attempts = 0
+        earlier = []
         while True:
             attempts += 1
             start = time.time()
             ok, errs = run_program(c, s, e, job)
             # LinuxCNC 2.9's task can report this race between a probe's end and its view
             # of the motion queue on a heavily loaded machine; the program is not at fault.
+            # The retry starts from an idle interpreter with the queue flushed.
             if attempts < 3 and any(RACE in m for m in errs):
+                earlier += ["attempt %d: %s" % (attempts, m) for m in errs]
+                c.abort()
+                c.wait_complete()
+                wait("idle after the race", lambda: s.interp_state == linuxcnc.INTERP_IDLE, 10, s)
+                errors(e)
                 if log and os.path.exists(log):
                     os.remove(log)
                 continue
@@ -125,11 +132,13 @@ def main():
             "errors": errs,
             "seconds": time.time() - start,
             "attempts": attempts,
+            "retried_after": earlier,
         }
         results.append(r)
-        print("job %d: %s final X%.6f Y%.6f Z%.6f C%.6f, %d log lines, %.2f s%s" % (
+        print("job %d: %s final X%.6f Y%.6f Z%.6f C%.6f, %d log lines, %.2f s, %d attempt(s)%s" % (
             k, "done" if ok else "FAILED", p[0], p[1], p[2], p[5], len(lines), r["seconds"],
-            "; errors: " + " | ".join(errs) if errs else ""), flush=True)
+            attempts, "; errors: " + " | ".join(earlier + errs) if earlier or errs else ""),
+            flush=True)
     json.dump({"jobs": results}, open(results_path + ".tmp", "w"), indent=1)
     os.replace(results_path + ".tmp", results_path)
     c.state(linuxcnc.STATE_OFF)
