@@ -32,7 +32,13 @@ def wait(what, cond, timeout, s):
 
 
 def halcmd(*args):
-    return subprocess.run(["halcmd"] + list(args), capture_output=True, text=True, check=True).stdout.strip()
+    """halcmd's output, or None when it failed (on a loaded machine it can give up waiting
+    for the realtime master)."""
+    r = subprocess.run(["halcmd"] + list(args), capture_output=True, text=True)
+    return r.stdout.strip() if r.returncode == 0 else None
+
+
+HAL_TIMEOUT = 60.0  # s: halcmd may take seconds to reach the realtime master under load
 
 
 def errors(e):
@@ -95,8 +101,8 @@ def main():
     errors(e)
     results = []
     for k, job in enumerate(jobs):
-        halcmd("setp", "clampwise-beams.job", str(k))
-        wait("clampwise-beams.loaded", lambda: halcmd("getp", "clampwise-beams.loaded") == str(k), 10, s)
+        wait("setp clampwise-beams.job", lambda: halcmd("setp", "clampwise-beams.job", str(k)) is not None, HAL_TIMEOUT, s)
+        wait("clampwise-beams.loaded", lambda: halcmd("getp", "clampwise-beams.loaded") == str(k), HAL_TIMEOUT, s)
         log = job.get("log_file")
         if log and os.path.exists(log):
             os.remove(log)
