@@ -43,12 +43,14 @@ fn plan(job: &Path) -> (i32, serde_json::Value, serde_json::Value) {
 #[test]
 fn a_transfer_through_the_down_clamp_is_caught_and_no_program_is_written() {
     // The bracket's layout has a down clamp (E5) whose Ø24 mm post stands 160 mm tall at
-    // (500, 550) mm. Picked at (600, 700) mm, the bracket (80 × 50 mm footprint) crosses it
-    // on the straight G0 to its place at (439.1, 437.5) mm; with the jaws at a safe height
-    // of 110 mm (gripping 30 mm above the table) its bottom is at 80 mm, 80 mm below the
-    // post's top. (The default safe height clears the tallest element: 160 + 30 + 20 mm.)
+    // (400, 400) mm. Picked with its origin at (200, 245) mm, the bracket (80 × 50 mm
+    // footprint from its origin) crosses it on the straight G0 to its place at (440, 440) mm
+    // (the post is under the footprint's middle when the origin passes (360, 375)); with the
+    // jaws at a safe height of 110 mm (gripping 30 mm above the table) its bottom is at
+    // 80 mm, 80 mm below the post's top. (The default safe height clears the tallest
+    // element: 160 + 30 + 20 mm.)
     let dir = tempfile::tempdir().unwrap();
-    let job = bracket_job(dir.path(), "pick = [600.0, 700.0]\nsafe_height = 110.0");
+    let job = bracket_job(dir.path(), "pick = [200.0, 245.0]\nsafe_height = 110.0");
     let (code, summary, layout) = plan(&job);
     assert_eq!(code, 0, "the fixture layout itself is fine: {summary}");
     assert_eq!(layout["status"], "ok");
@@ -99,7 +101,7 @@ fn a_transfer_through_the_down_clamp_is_caught_and_no_program_is_written() {
     // the default safe height.
     for (extra, safe_z) in [("safe_height = 200.0", "200.000000"), ("", "210.000000")] {
         let dir2 = tempfile::tempdir().unwrap();
-        let job2 = bracket_job(dir2.path(), &format!("pick = [600.0, 700.0]\n{extra}"));
+        let job2 = bracket_job(dir2.path(), &format!("pick = [200.0, 245.0]\n{extra}"));
         let (code, _, layout) = plan(&job2);
         assert_eq!(code, 0);
         assert!(
