@@ -398,3 +398,108 @@ fn exact_booleans_find_no_element_inside_a_part_or_keepout() {
         }
     }
 }
+
+/// A 200 × 100 × 20 mm plate (metres) at `(x0, y0)` with a 20 mm square through hole whose
+/// +x and +y walls lie 8 mm from the bore at (0.2, 0.15): a Ø16 pin there touches both.
+fn holed_plate(x0: f64, y0: f64) -> clampwise::part::TriMesh {
+    let hole = ([0.188 - x0, 0.138 - y0], [0.208 - x0, 0.158 - y0]);
+    let mut m = super::shapes::plate_with_holes([0.2, 0.1, 0.02], &[hole]);
+    for v in &mut m.vertices {
+        v.x += x0;
+        v.y += y0;
+    }
+    m
+}
+
+#[test]
+fn a_pin_in_a_hole_that_would_trap_the_part_is_caught_by_the_sweep_and_not_chosen() {
+    use clampwise::doc::kit::{find_kit, ElementKind};
+    use clampwise::fixture::candidates::{generate, CandidateOptions};
+    use clampwise::fixture::loading::{trapping, PartSweep};
+    use clampwise::fixture::{Kit, Lattice};
+    use nalgebra::Vector3;
+
+    // The part is slid out at an angle (+x and up, e.g. from under a bridge): the pin in
+    // the hole's corner pushes the part along +x and +y — no normal points against the
+    // removal (n·d = 0.6 and 0), so only the sweep sees that the hole's −x wall runs into
+    // the pin after 4 mm.
+    let tilted = Vector3::new(0.6, 0.0, 0.8);
+    let (_, kdoc) = find_kit("system16-metric", None).expect("kit");
+    let kit = Kit::from_doc(&kdoc);
+    let lattice = Lattice::new(&kit.table);
+    let part = holed_plate(0.1033, 0.1033);
+    let cands = generate(
+        &kit,
+        &lattice,
+        std::slice::from_ref(&part),
+        &CandidateOptions::default(),
+    );
+    let in_hole: Vec<_> = cands
+        .iter()
+        .filter(|c| {
+            c.kind == ElementKind::LocatorPin && {
+                let p = lattice.position(c.bore);
+                (p.x - 0.2).abs() < 1e-9 && (p.y - 0.15).abs() < 1e-9
+            }
+        })
+        .collect();
+    assert!(!in_hole.is_empty(), "no pin candidate in the hole");
+    let up = PartSweep::new(std::slice::from_ref(&part), Vector3::z()).expect("sweep");
+    let slid = PartSweep::new(&[part], tilted).expect("sweep");
+    for c in &in_hole {
+        let el = &kit.elements[c.element];
+        let mut normals: Vec<[i64; 3]> = c
+            .contacts
+            .iter()
+            .map(|x| [x.normal.x, x.normal.y, x.normal.z].map(|v| v.round() as i64))
+            .collect();
+        normals.sort_unstable();
+        assert_eq!(normals, vec![[0, 1, 0], [1, 0, 0]], "{:?}", c.contacts);
+        assert!(c
+            .contacts
+            .iter()
+            .all(|x| x.normal.dot(&slid.direction()) >= 0.0));
+        assert!(
+            !trapping(&up, c, el).expect("sweep"),
+            "lifting clears the pin"
+        );
+        assert!(
+            trapping(&slid, c, el).expect("sweep"),
+            "sliding out hits the pin"
+        );
+    }
+
+    // The planner: lifting straight up, the pin in the hole is usable; slid out at the
+    // angle, every candidate the sweep catches is dropped (counted in the layout) and the
+    // part is located by others, the loading check clear.
+    let dir = tempfile::tempdir().unwrap();
+    let mut mm = holed_plate(0.0, 0.0);
+    for v in &mut mm.vertices {
+        v.coords *= 1e3;
+    }
+    std::fs::write(dir.path().join("holed.stl"), super::shapes::mesh_stl(&mm)).expect("write stl");
+    for (name, d) in [("up", "[0.0, 0.0, 1.0]"), ("slid", "[0.6, 0.0, 0.8]")] {
+        let job = format!(
+            "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nname = \"holed\"\n\n\
+             [[parts]]\nid = \"plate\"\nsource = \"holed.stl\"\n\n\
+             [mechanics]\nunits = \"mm\"\nmu = 0.2\ncone_points = 8\n\n\
+             [goal]\nkind = \"min-cover\"\nquality = 0.01\nseed = 1\n\n\
+             [placement]\nrotation_step = 90.0\ntranslation_samples = 1\nresting_face = [0.0, 0.0, -1.0]\n\n\
+             [outputs]\nfiles = [\"layout.json\"]\n\n\
+             [fixturing]\nlocating = \"deterministic\"\nloading_direction = {d}\n"
+        );
+        let file = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&file, job).expect("write job");
+        let (_o, code, doc) = plan(&file);
+        assert_eq!(code, 0, "{name}: {:?}", doc.reason);
+        let ld = doc.loading.as_ref().expect("loading");
+        assert!(ld.clear, "{name}: {:?}", ld.blocked);
+        assert!(doc.locating.as_ref().is_some_and(|l| l.deterministic));
+        let trapped = doc.dropped.get("loading-trap").copied();
+        if name == "up" {
+            assert_eq!(trapped, Some(0), "{name}");
+        } else {
+            assert!(trapped.is_some_and(|n| n > 0), "{name}: {:?}", doc.dropped);
+        }
+    }
+}

@@ -488,17 +488,7 @@ fn tilted_wedge_region_shrinks_as_theory_says() {
 }
 
 fn write_ascii_stl(path: &std::path::Path, m: &TriMesh) {
-    let mut s = String::from("solid t\n");
-    for t in &m.triangles {
-        s.push_str(" facet normal 0 0 0\n  outer loop\n");
-        for &i in t {
-            let p = m.vertices[i as usize];
-            s.push_str(&format!("   vertex {} {} {}\n", p.x, p.y, p.z));
-        }
-        s.push_str("  endloop\n endfacet\n");
-    }
-    s.push_str("endsolid t\n");
-    std::fs::write(path, s).unwrap();
+    std::fs::write(path, crate::shapes::mesh_stl(m)).unwrap();
 }
 
 #[test]

@@ -79,3 +79,106 @@ pub fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
     s.push_str("endsolid box\n");
     s
 }
+
+/// The plate `[0, size.x] × [0, size.y] × [0, size.z]` with rectangular through holes
+/// (`(lo, hi)` corners in the plate's xy), in the units given. Watertight: the top and
+/// bottom are split on the grid of every hole edge (no T-junctions), and a wall stands on
+/// each grid edge between material and a hole or the outside, facing out of the material.
+pub fn plate_with_holes(size: [f64; 3], holes: &[([f64; 2], [f64; 2])]) -> TriMesh {
+    let mut xs = vec![0.0, size[0]];
+    let mut ys = vec![0.0, size[1]];
+    for (lo, hi) in holes {
+        xs.extend([lo[0], hi[0]]);
+        ys.extend([lo[1], hi[1]]);
+    }
+    for v in [&mut xs, &mut ys] {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    let (nx, ny) = (xs.len() - 1, ys.len() - 1);
+    let solid = |i: isize, j: isize| -> bool {
+        if i < 0 || j < 0 || i as usize >= nx || j as usize >= ny {
+            return false;
+        }
+        let (cx, cy) = (
+            0.5 * (xs[i as usize] + xs[i as usize + 1]),
+            0.5 * (ys[j as usize] + ys[j as usize + 1]),
+        );
+        !holes
+            .iter()
+            .any(|(lo, hi)| cx > lo[0] && cx < hi[0] && cy > lo[1] && cy < hi[1])
+    };
+    // Vertex (i, j, top) of the grid.
+    let vid = |i: usize, j: usize, top: usize| ((i * (ny + 1)) + j) * 2 + top;
+    let mut vertices = Vec::with_capacity((nx + 1) * (ny + 1) * 2);
+    for x in &xs {
+        for y in &ys {
+            vertices.push(Point3::new(*x, *y, 0.0));
+            vertices.push(Point3::new(*x, *y, size[2]));
+        }
+    }
+    let mut triangles: Vec<[usize; 3]> = Vec::new();
+    for i in 0..nx {
+        for j in 0..ny {
+            let (ii, jj) = (i as isize, j as isize);
+            if !solid(ii, jj) {
+                continue;
+            }
+            let (a, b, c, d) = ((i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1));
+            let v = |p: (usize, usize), t: usize| vid(p.0, p.1, t);
+            // Top counter-clockwise from above, bottom clockwise.
+            triangles.push([v(a, 1), v(b, 1), v(c, 1)]);
+            triangles.push([v(a, 1), v(c, 1), v(d, 1)]);
+            triangles.push([v(a, 0), v(c, 0), v(b, 0)]);
+            triangles.push([v(a, 0), v(d, 0), v(c, 0)]);
+            // Walls, counter-clockwise seen from outside the material.
+            let mut wall = |p: (usize, usize), q: (usize, usize)| {
+                triangles.push([v(p, 0), v(q, 0), v(q, 1)]);
+                triangles.push([v(p, 0), v(q, 1), v(p, 1)]);
+            };
+            if !solid(ii, jj - 1) {
+                wall(a, b);
+            }
+            if !solid(ii + 1, jj) {
+                wall(b, c);
+            }
+            if !solid(ii, jj + 1) {
+                wall(c, d);
+            }
+            if !solid(ii - 1, jj) {
+                wall(d, a);
+            }
+        }
+    }
+    // Drop the vertices no triangle uses (grid points inside holes).
+    let mut map = vec![usize::MAX; vertices.len()];
+    let mut kept = Vec::new();
+    for t in &mut triangles {
+        for k in t.iter_mut() {
+            if map[*k] == usize::MAX {
+                map[*k] = kept.len();
+                kept.push(vertices[*k]);
+            }
+            *k = map[*k];
+        }
+    }
+    TriMesh {
+        vertices: kept,
+        triangles: triangles.iter().map(|t| t.map(|k| k as u32)).collect(),
+    }
+}
+
+/// An ASCII STL of `mesh` (its coordinates as they are).
+pub fn mesh_stl(mesh: &TriMesh) -> String {
+    let mut s = String::from("solid mesh\n");
+    for t in &mesh.triangles {
+        s.push_str("  facet normal 0 0 0\n    outer loop\n");
+        for &k in t {
+            let p = mesh.vertices[k as usize];
+            s.push_str(&format!("      vertex {} {} {}\n", p.x, p.y, p.z));
+        }
+        s.push_str("    endloop\n  endfacet\n");
+    }
+    s.push_str("endsolid mesh\n");
+    s
+}
