@@ -415,7 +415,13 @@ fn planar_profile_plans() {
 fn round_part_with_pins_only_is_infeasible() {
     let doc = check_example("infeasible", 1);
     assert_eq!(doc.status, LayoutStatus::Infeasible);
-    assert!(doc.reason.is_some());
+    // The reason says what the kit lacks, not just that nothing was selected.
+    let reason = doc.reason.as_deref().unwrap_or_default();
+    assert!(
+        reason.contains("not located deterministically")
+            && reason.contains("no clamp of the kit reaches the parts"),
+        "{reason}"
+    );
     assert!(!doc.twists.is_empty(), "the cylinder can still move");
 }
 

@@ -671,7 +671,8 @@ fn step_library_options_budget_and_open() {
 }
 
 /// `plan` on a real STEP assembly, the shipped example `examples/step-assembly` (AS1, 18
-/// placed solids, planned fastened with `rigid = true`): a feasible layout of one body
+/// placed solids, planned fastened with `rigid = true`): a feasible layout of one body,
+/// located deterministically and free to lift out,
 /// whose 18 components keep their instance names and colours in `layout.json`, as 18
 /// coloured Mesh prims in the USD scene (read back with usd-core) and as rows of the
 /// report.
@@ -687,6 +688,13 @@ fn step_assembly_example_plans_feasible() {
     assert!(v["quality"].as_f64().expect("quality") >= 0.05, "{v}");
     let layout = layout_json(&out);
     assert_eq!(layout["status"], "ok");
+    assert_eq!(
+        layout["locating"]["deterministic"], true,
+        "{}",
+        layout["locating"]
+    );
+    assert_eq!(layout["locating"]["rank"], 6);
+    assert_eq!(layout["loading"]["clear"], true);
     let bodies = layout["bodies"].as_array().expect("bodies");
     assert_eq!(bodies.len(), 1, "fastened into one body");
     assert_eq!(bodies[0]["id"], "as1");
