@@ -6,6 +6,9 @@ pub mod error;
 // Every layer checks its inputs against the bounds, so the table sits beside the error type.
 pub mod limits;
 
+// Interrupts are deferred while output files are put in place (used by `doc` and `report`).
+pub mod signals;
+
 pub mod part;
 
 pub mod doc;

@@ -25,6 +25,11 @@ pub const MAX_POLYGON_VERTICES: usize = 100_000;
 /// Largest number of edges of a polygon `grasp3` searches: its sweep is quadratic in the
 /// edges (about 1.5 s at 1000 edges on a loaded two-core machine).
 pub const MAX_GRASP3_EDGES: usize = 1_000;
+/// Largest number of vertices of a planar profile `plan` reads (after its arcs are
+/// flattened): the pin and clamp contact search grows with the edges (about 4 ms per
+/// vertex on a loaded two-core machine, and its memory faster), so 1000 vertices plan in
+/// about 5 s.
+pub const MAX_PLAN_PROFILE_VERTICES: usize = 1_000;
 /// Largest number of edge-pair tests of the polygon simplicity check (profiles whose
 /// edges crowd into a few grid cells; real profiles need about 10 per edge).
 pub const MAX_SIMPLICITY_TESTS: usize = 50_000_000;

@@ -5,6 +5,11 @@ mod cli;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // SIGINT/SIGTERM/SIGHUP end the process at once, or after the output files being put
+    // in place are all in place (clampwise::signals).
+    if let Err(e) = clampwise::signals::install() {
+        eprintln!("warning: cannot install the signal handlers: {e}");
+    }
     let args = <cli::Cli as clap::Parser>::parse();
     match cli::run(args) {
         Ok(cli::Outcome::Success) => ExitCode::from(0),

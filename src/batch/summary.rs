@@ -293,9 +293,12 @@ pub fn index_html(summary: &Summary) -> String {
     h
 }
 
-/// Writes `summary.csv`, `summary.json`, `index.html` and `shard.json` into `out`.
+/// Writes `summary.csv`, `summary.json`, `index.html` and `shard.json` into `out`; a
+/// SIGINT/SIGTERM/SIGHUP meanwhile waits until all four are written (see
+/// [`crate::signals`]).
 pub fn write_summary(out: &Path, rows: &[JobRow], shard: &ShardInfo) -> Result<Summary> {
     let summary = Summary::new(rows.to_vec());
+    let _section = crate::signals::WriteSection::enter();
     write_atomic(&out.join("summary.csv"), &summary_csv(&summary.rows))?;
     write_atomic(&out.join("summary.json"), &to_json_pretty(&summary)?)?;
     write_atomic(&out.join("index.html"), &index_html(&summary))?;

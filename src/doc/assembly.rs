@@ -99,6 +99,25 @@ pub fn load_job_assembly(job: &JobDoc, file: &Path) -> Result<JobAssembly> {
         let (asm, inspection) = if job.space() == Space::Planar {
             let prof = crate::part::read_profile(&src, &opts)?;
             let p = &prof.polygon;
+            // The planner's contact search grows with the outline's edges (and its memory
+            // faster): past the bound it would run for minutes.
+            let max = crate::limits::MAX_PLAN_PROFILE_VERTICES;
+            if p.len() > max {
+                return Err(Error::input(
+                    &src,
+                    "profile",
+                    format!(
+                        "the outline has {} vertices (arc segments flattened into chords); \
+                         `plan` reads at most {max} (parts[{pi}] of {})",
+                        p.len(),
+                        file.display()
+                    ),
+                )
+                .with_hint(
+                    "simplify the outline in CAD (e.g. to a 0.05 mm chordal tolerance, fewer \
+                     arc segments); the bounds are in formats/limits.md",
+                ));
+            }
             let inspection = PartInspection {
                 kind: "profile".into(),
                 units: prof.units.to_string(),

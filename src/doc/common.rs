@@ -371,15 +371,22 @@ pub fn read_text(path: &Path) -> Result<String> {
 }
 
 /// Writes `text` to `path` through a temporary name in the same folder, renamed when
-/// complete (nothing half-written).
+/// complete (nothing half-written; a failure removes the temporary file). A SIGINT,
+/// SIGTERM or SIGHUP meanwhile waits for the rename (see [`crate::signals`]).
 pub fn write_atomic(path: &Path, text: &str) -> Result<()> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
     let tmp = path.with_file_name(format!(".{name}.tmp"));
-    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    let _section = crate::signals::WriteSection::enter();
+    let done = std::fs::write(&tmp, text)
+        .map_err(|e| Error::io(&tmp, e))
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    if done.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    done
 }
 
 #[cfg(test)]

@@ -3,7 +3,8 @@
 //! first, written under a temporary name, and only when all are complete are they renamed
 //! into place together; outputs of an earlier run that this layout does not list are
 //! removed, so a folder never mixes two runs. A failed run removes its temporary files and
-//! leaves the folder as it was.
+//! leaves the folder as it was; so does a SIGINT, SIGTERM or SIGHUP, which waits for the
+//! files being put in place (see [`crate::signals`]).
 //!
 //! Everything is drawn from the layout document (plus the bodies' meshes for the scene,
 //! whose hashes the layout records), so `clampwise plan` and `clampwise report` write the
@@ -13,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use crate::doc::job::OutputFile;
 use crate::doc::layout::LayoutDoc;
+use crate::signals::WriteSection;
 use crate::{Error, Result};
 
 use super::usd::SceneMesh;
@@ -75,11 +77,18 @@ pub fn render_outputs(set: &OutputSet<'_>) -> Result<Vec<(&'static str, String)>
 }
 
 /// Writes the outputs into `out` (created if missing) as one unit and returns the file
-/// names written, sorted.
+/// names written, sorted. The folder changes only inside a [`WriteSection`]: a SIGINT,
+/// SIGTERM or SIGHUP waits until every file is in place, or its temporary file removed
+/// (see [`crate::signals`]).
 pub fn write_outputs(set: &OutputSet<'_>, out: &Path) -> Result<Vec<String>> {
     let files = render_outputs(set)?;
+    let _section = WriteSection::enter();
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let temp = |name: &str| out.join(format!(".{name}{TEMP_SUFFIX}"));
+    // Temporary names a killed run (SIGKILL) left behind.
+    for f in OutputFile::ALL {
+        let _ = std::fs::remove_file(temp(f.file_name()));
+    }
     let mut written: Vec<PathBuf> = Vec::new();
     let cleanup = |written: &[PathBuf]| {
         for t in written {
@@ -94,6 +103,7 @@ pub fn write_outputs(set: &OutputSet<'_>, out: &Path) -> Result<Vec<String>> {
             return Err(Error::io(&t, e));
         }
         written.push(t);
+        crate::signals::test_write_pause();
     }
     // All complete: outputs of an earlier run that this one does not write go first, then
     // the new files are put in place.

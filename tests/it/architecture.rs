@@ -7,8 +7,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Root items every module may use (the error type, the bounds on user input, the version).
-const ROOT_ITEMS: [&str; 5] = ["error", "Error", "Result", "limits", "VERSION"];
+/// Root items every module may use (the error type, the bounds on user input, the write
+/// sections that defer interrupts while outputs are put in place, the version).
+const ROOT_ITEMS: [&str; 6] = ["error", "Error", "Result", "limits", "signals", "VERSION"];
 
 /// What each top-level folder of `src/` may import from the crate (besides itself and
 /// [`ROOT_ITEMS`]). `cli` is the binary's; no library folder may import it.

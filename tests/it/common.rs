@@ -102,3 +102,45 @@ print("meshes", meshes, "errors", len(errors))
     assert!(text.contains("errors 0"), "{text}");
     Some(text)
 }
+
+/// The files of a folder (not its subfolders) by name, with their bytes.
+pub fn folder_bytes(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .expect("read folder")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.is_file())
+        .map(|p| {
+            let name = p.file_name().expect("name").to_string_lossy().into_owned();
+            (name, std::fs::read(&p).expect("read file"))
+        })
+        .collect()
+}
+
+/// Replaces the files of `dir` (created when missing) by `files`.
+pub fn put_folder(dir: &Path, files: &std::collections::BTreeMap<String, Vec<u8>>) {
+    let _ = std::fs::remove_dir_all(dir);
+    std::fs::create_dir_all(dir).expect("make folder");
+    for (name, bytes) in files {
+        std::fs::write(dir.join(name), bytes).expect("write file");
+    }
+}
+
+/// Copies the files of folder `src` (not its subfolders) into `dst` (created).
+pub fn copy_files(src: &Path, dst: &Path) {
+    std::fs::create_dir_all(dst).expect("mkdir");
+    for e in std::fs::read_dir(src).expect("source folder") {
+        let e = e.expect("entry");
+        if e.path().is_file() {
+            std::fs::copy(e.path(), dst.join(e.file_name())).expect("copy");
+        }
+    }
+}
+
+/// A copy of an example folder (its job and files, no outputs) in a temp dir, and the
+/// copy's job file.
+pub fn copy_example(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let dst = dir.path().join(name);
+    copy_files(&root().join("examples").join(name), &dst);
+    (dir, dst.join("job.toml"))
+}

@@ -393,6 +393,111 @@ fn huge_counts_in_a_job_are_refused_before_allocating() {
     );
 }
 
+/// Runs `validate FILE` in `dir` and checks it lists every one of `places`, each once, in
+/// the shape `FILE: PLACE: what is wrong (hint: …)`, with exit 2 and the count.
+fn validate_lists_all(dir: &Path, file: &str, places: &[&str]) {
+    let r = run(&["validate", file], dir);
+    assert_eq!(r.code, 2, "validate {file}: {}{}", r.out, r.err);
+    let all = format!("{}{}", r.out, r.err);
+    for place in places {
+        let head = format!("{file}: {place}: ");
+        let lines: Vec<&str> = r.out.lines().filter(|l| l.starts_with(&head)).collect();
+        assert_eq!(
+            lines.len(),
+            1,
+            "validate {file}: {place} listed once:\n{all}"
+        );
+        assert!(
+            lines[0].ends_with("(hint: the bounds and their reasons are in formats/limits.md)"),
+            "validate {file}: {place} without the hint: {}",
+            lines[0]
+        );
+    }
+    assert!(
+        all.contains(&format!("{file}: {} problems found", places.len())),
+        "validate {file}: not {} problems:\n{all}",
+        places.len()
+    );
+}
+
+#[test]
+fn validate_lists_every_out_of_bound_field_of_a_job_a_kit_and_a_grasp_at_once() {
+    let d = tmp();
+    bracket_job(
+        d.path(),
+        "\n[mechanics]\ncone_points = 9223372036854775808\nmu = 1e308\ndensity = 1e300\n\n\
+         [[mechanics.loads]]\nname = \"cut\"\nforce = [0.0, 1e308, 0.0]\ntorque = [1e300, 0.0, 0.0]\n\n\
+         [placement]\ntranslation_samples = 9223372036854775807\nrotation_step = 0.0001\n\n\
+         [table]\nextent = [4000000000, 1]\n",
+    );
+    let job_places = [
+        "mechanics.cone_points",
+        "mechanics.mu",
+        "mechanics.density",
+        "mechanics.loads[0].force[1]",
+        "mechanics.loads[0].torque[0]",
+        "placement.translation_samples",
+        "placement.rotation_step",
+        "table.extent[0]",
+    ];
+    validate_lists_all(d.path(), "job.toml", &job_places);
+    // plan refuses the same job with the same list, before any work.
+    let r = expect(
+        &["plan", "job.toml", "-o", "out"],
+        d.path(),
+        2,
+        "8 problems found",
+    );
+    for place in job_places {
+        assert!(
+            r.err.contains(&format!("job.toml: {place}: ")),
+            "{place}: {}",
+            r.err
+        );
+    }
+
+    let kit = std::fs::read_to_string(root().join("fixtures-lib/system16-metric.toml"))
+        .expect("kit in fixtures-lib");
+    let bad = kit
+        .replacen("pitch = 50.0", "pitch = 1e308", 1)
+        .replacen("extent = [20, 20]", "extent = [4000000000, 20]", 1)
+        .replacen(
+            "radius = 8.0, height = 20.0",
+            "radius = 1e308, height = 20.0",
+            1,
+        )
+        .replacen("max_force = 5000.0", "max_force = 1e300", 1);
+    assert_ne!(bad, kit);
+    write(d.path(), "kit.toml", &bad);
+    validate_lists_all(
+        d.path(),
+        "kit.toml",
+        &[
+            "table.pitch",
+            "table.extent[0]",
+            "elements[0].shapes[0].radius",
+            "elements[0].max_force",
+        ],
+    );
+
+    let grasp = triangle_grasp(
+        "[1e20, 0.0]",
+        r#", "cone_points": 9223372036854775808, "characteristic_length": 5e-324"#,
+    )
+    .replacen("\"mu\": 0.2", "\"mu\": 1e308", 1);
+    write(d.path(), "g.json", &grasp);
+    validate_lists_all(
+        d.path(),
+        "g.json",
+        &[
+            "contacts[0].point[0]",
+            "contacts[0].mu",
+            "characteristic_length",
+            "cone_points",
+        ],
+    );
+}
+
 #[test]
 fn translation_samples_of_i64_max_or_cone_points_of_2_pow_63_in_a_job_stop_plan_at_once() {
     let d = tmp();
@@ -545,6 +650,64 @@ fn polygons_of_100000_vertices_are_read_in_seconds_and_larger_stop_at_the_bound(
     expect(&["validate", "dense.json"], d.path(), 2, "crowd");
 }
 
+/// A DXF profile: one closed LWPOLYLINE of `n` vertices on a circle of radius 50 mm, each
+/// segment an arc of bulge `bulge` (flattened into chords at most 10° apart).
+fn bulged_dxf(n: usize, bulge: f64) -> String {
+    let mut s = String::from(
+        "0\nSECTION\n2\nHEADER\n9\n$INSUNITS\n70\n4\n0\nENDSEC\n0\nSECTION\n2\nENTITIES\n",
+    );
+    s.push_str(&format!("0\nLWPOLYLINE\n8\n0\n90\n{n}\n70\n1\n"));
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        s.push_str(&format!(
+            "10\n{:.9}\n20\n{:.9}\n42\n{bulge}\n",
+            50.0 * a.cos(),
+            50.0 * a.sin()
+        ));
+    }
+    s.push_str("0\nENDSEC\n0\nEOF\n");
+    s
+}
+
+/// A planar job on the profile `source`.
+fn profile_job(dir: &Path, source: &str) {
+    write(
+        dir,
+        "job.toml",
+        &format!(
+            "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nspace = \"planar\"\n\n\
+             [[parts]]\nid = \"p\"\nsource = \"{source}\"\n\n[placement]\nrotation_step = 15.0\ntranslation_samples = 4\n"
+        ),
+    );
+}
+
+#[test]
+fn plan_of_a_dxf_with_thousands_of_bulged_segments_stops_at_the_bound() {
+    // 3000 arcs of bulge 0.3 (seven chords each, 21 000 vertices): this ran for minutes and
+    // took gigabytes in the pin and clamp search. Now bad input at once, naming the bound;
+    // a profile of a few bulged segments still plans.
+    let d = tmp();
+    write(d.path(), "bulges.dxf", &bulged_dxf(3000, 0.3));
+    profile_job(d.path(), "bulges.dxf");
+    let r = expect(
+        &["plan", "job.toml", "-o", "out"],
+        d.path(),
+        2,
+        "21000 vertices",
+    );
+    assert!(
+        r.err.contains("bulges.dxf: profile:") && r.err.contains("at most 1000"),
+        "{}",
+        r.err
+    );
+    assert!(r.err.contains("(hint: simplify the outline"), "{}", r.err);
+    assert!(!d.path().join("out").exists(), "nothing written");
+    write(d.path(), "bulges.dxf", &bulged_dxf(20, 0.3));
+    let r = run(&["plan", "job.toml", "-o", "out"], d.path());
+    assert!(r.code == 0 || r.code == 1, "exit {}: {}", r.code, r.err);
+    assert!(d.path().join("out/layout.json").is_file());
+}
+
 // --- validate and the commands agree ---------------------------------------------------
 
 #[test]
@@ -682,4 +845,204 @@ fn a_flat_stl_is_bad_input_and_a_part_smaller_than_the_tolerances_plans() {
     write(d.path(), "tiny.toml", &job("tiny.stl"));
     let r = run(&["plan", "tiny.toml", "-o", "o2"], d.path());
     assert!(r.code == 0 || r.code == 1, "exit {}: {}", r.code, r.err);
+}
+
+// --- partial output: interrupted runs --------------------------------------------------
+
+/// How an interrupted run left its output folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Left {
+    /// Exactly the earlier run's files, byte for byte.
+    Old,
+    /// Exactly the complete new run, byte for byte.
+    New,
+    /// Killed (SIGKILL) among the renames that end a write section, the one window
+    /// `src/signals.rs` documents: every file is the earlier run's or the new run's, and
+    /// each output not yet the new one still waits under its temporary name.
+    Renaming,
+}
+
+type Files = std::collections::BTreeMap<String, Vec<u8>>;
+
+/// True for the names outputs are written under before they are put in place.
+fn is_temporary(name: &str) -> bool {
+    name.starts_with('.')
+        && (name.ends_with(clampwise::report::outputs::TEMP_SUFFIX) || name.ends_with(".tmp"))
+}
+
+/// The folder's files apart from temporary names, as the earlier or the new run; panics
+/// (naming the files of each) when it mixes the two.
+fn left_as(dir: &Path, old: &Files, new: &Files, what: &str) -> (Left, Vec<String>) {
+    let mut files = super::common::folder_bytes(dir);
+    let temps: Vec<String> = files.keys().filter(|n| is_temporary(n)).cloned().collect();
+    files.retain(|n, _| !is_temporary(n));
+    let left = if files == *old {
+        Left::Old
+    } else if files == *new {
+        Left::New
+    } else if files
+        .iter()
+        .all(|(n, b)| old.get(n) == Some(b) || new.get(n) == Some(b))
+        && new.iter().all(|(n, b)| {
+            files.get(n) == Some(b)
+                || temps
+                    .iter()
+                    .any(|t| t.trim_start_matches('.').starts_with(n.as_str()))
+        })
+    {
+        Left::Renaming
+    } else {
+        let of = |n: &String, b: &Vec<u8>| match (old.get(n) == Some(b), new.get(n) == Some(b)) {
+            (true, true) => "both",
+            (true, false) => "old",
+            (false, true) => "new",
+            (false, false) => "neither",
+        };
+        let seen: Vec<String> = files
+            .iter()
+            .map(|(n, b)| format!("{n} ({})", of(n, b)))
+            .collect();
+        panic!("{what}: the folder mixes two runs: {seen:?}, temporary {temps:?}");
+    };
+    (left, temps)
+}
+
+/// `plan` of the profile example into `out` with `args`, the write section slowed by
+/// `pause_ms` per file; `sig` is sent after `delay`. The exit code, `None` when the signal
+/// killed it (SIGKILL).
+fn plan_signalled(
+    out: &Path,
+    args: &[&str],
+    pause_ms: u64,
+    sig: i32,
+    delay: Duration,
+) -> Option<i32> {
+    use std::process::{Command, Stdio};
+    let job = root().join("examples/profile/job.toml");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_clampwise"))
+        .arg("plan")
+        .arg(&job)
+        .arg("-o")
+        .arg(out)
+        .args(args)
+        .env(clampwise::signals::WRITE_PAUSE_ENV, pause_ms.to_string())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("run clampwise");
+    std::thread::sleep(delay);
+    // SAFETY: the child is not reaped yet, so its pid is still ours to signal.
+    unsafe { libc::kill(child.id() as libc::pid_t, sig) };
+    child.wait().expect("wait").code()
+}
+
+/// The earlier run (seed 1) and the new one (the job's seed) of the profile example, each
+/// planned into a sibling of `d/out` (the paths in the layout are the same from there),
+/// and the new run's wall time with the write section slowed by `pause_ms` per file.
+fn two_runs(d: &Path, pause_ms: u64) -> (Files, Files, Duration) {
+    let old_dir = d.join("old");
+    let code = plan_signalled(&old_dir, &["--seed", "1"], 0, 0, Duration::ZERO);
+    assert_eq!(code, Some(0), "the earlier run");
+    let new_dir = d.join("new");
+    let t = Instant::now();
+    let code = plan_signalled(&new_dir, &[], pause_ms, 0, Duration::ZERO);
+    let took = t.elapsed();
+    assert_eq!(code, Some(0), "the new run");
+    let (old, new) = (
+        super::common::folder_bytes(&old_dir),
+        super::common::folder_bytes(&new_dir),
+    );
+    assert_ne!(old, new, "the two runs must differ to tell them apart");
+    // The new layout lists exactly the files of its run.
+    let layout: serde_json::Value =
+        serde_json::from_slice(&new["layout.json"]).expect("layout.json");
+    let mut listed: Vec<String> = layout["outputs"]
+        .as_array()
+        .expect("outputs")
+        .iter()
+        .map(|v| v.as_str().expect("name").to_string())
+        .collect();
+    listed.sort();
+    assert_eq!(listed, new.keys().cloned().collect::<Vec<_>>());
+    (old, new, took)
+}
+
+#[test]
+fn sigint_and_sigterm_leave_the_output_folder_as_the_old_run_or_the_complete_new_one() {
+    // Signals at delays that sweep the whole run: the load, the planning, the write section
+    // (slowed to 25 ms a file in the first sweep, as it is in the second) and the exit.
+    let d = tmp();
+    let out = d.path().join("out");
+    let mut seen: Vec<(u64, i32, Left, Option<i32>)> = Vec::new();
+    for pause_ms in [25, 0] {
+        let (old, new, took) = two_runs(d.path(), pause_ms);
+        let n = if pause_ms > 0 { 14 } else { 8 };
+        for i in 0..n {
+            let sig = if i % 2 == 0 {
+                libc::SIGINT
+            } else {
+                libc::SIGTERM
+            };
+            let delay = took.mul_f64((i as f64 + 0.5) / n as f64 * 1.1);
+            super::common::put_folder(&out, &old);
+            let code = plan_signalled(&out, &[], pause_ms, sig, delay);
+            let what = format!("signal {sig} after {delay:?} of a {took:?} run (exit {code:?})");
+            let (left, temps) = left_as(&out, &old, &new, &what);
+            assert!(temps.is_empty(), "{what}: temporary files left: {temps:?}");
+            match left {
+                // `None`: the signal's default action, before `main` installed the handler.
+                Left::Old => assert!(code == Some(128 + sig) || code.is_none(), "{what}"),
+                Left::New => assert!(code == Some(0) || code == Some(128 + sig), "{what}"),
+                Left::Renaming => panic!("{what}: a deferred signal left the renames half done"),
+            }
+            seen.push((pause_ms, sig, left, code));
+        }
+    }
+    // The sweep reached both sides: runs stopped before the folder changed, and runs whose
+    // signal arrived in the slowed write section and waited for its end.
+    assert!(seen.iter().any(|s| s.2 == Left::Old), "{seen:?}");
+    assert!(
+        seen.iter()
+            .any(|s| s.0 > 0 && s.2 == Left::New && s.3 == Some(128 + s.1)),
+        "no signal was deferred: {seen:?}"
+    );
+}
+
+#[test]
+fn sigkill_leaves_only_temporary_names_beside_one_run_and_the_next_run_removes_them() {
+    // SIGKILL cannot be caught: killed while writing, the folder holds the earlier run plus
+    // temporary names; killed among the closing renames (microseconds), some outputs are
+    // already the new ones and the rest still wait under temporary names. Either way the
+    // next run puts the folder right.
+    let d = tmp();
+    let out = d.path().join("out");
+    let pause_ms = 25;
+    let (old, new, took) = two_runs(d.path(), pause_ms);
+    let n = 10;
+    let mut temps_seen = 0;
+    for i in 0..n {
+        let delay = took.mul_f64((i as f64 + 0.5) / n as f64 * 1.1);
+        super::common::put_folder(&out, &old);
+        let code = plan_signalled(&out, &[], pause_ms, libc::SIGKILL, delay);
+        let what = format!("SIGKILL after {delay:?} of a {took:?} run (exit {code:?})");
+        let (left, temps) = left_as(&out, &old, &new, &what);
+        if !temps.is_empty() {
+            temps_seen += 1;
+            assert_ne!(
+                left,
+                Left::New,
+                "{what}: temporary names beside the new run"
+            );
+            // The next run puts the folder right: the new outputs, no temporary name.
+            let code = plan_signalled(&out, &[], 0, 0, Duration::ZERO);
+            assert_eq!(code, Some(0), "{what}: the rerun");
+            let (left, temps) = left_as(&out, &old, &new, &what);
+            assert_eq!(
+                (left, temps),
+                (Left::New, vec![]),
+                "{what}: after the rerun"
+            );
+        }
+    }
+    assert!(temps_seen > 0, "no SIGKILL landed in the write section");
 }

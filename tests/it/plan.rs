@@ -15,7 +15,7 @@ use clampwise::wrench::closure::{closure, ClosureOptions};
 use clampwise::wrench::{FrictionOptions, Space, WrenchSystem};
 use nalgebra::{Isometry3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
 
-use super::common::{clampwise, root, stderr, stdout, usd_validate};
+use super::common::{clampwise, copy_files, root, stderr, stdout, usd_validate};
 use super::shapes::box_stl;
 
 fn example(name: &str) -> PathBuf {
@@ -464,6 +464,66 @@ fn same_job_and_seed_give_identical_bytes() {
 }
 
 #[test]
+fn the_same_job_named_any_way_records_the_same_bytes() {
+    // The profile example in folder `a` and a copy of it in `b` (issue 18: a relative run
+    // recorded the kit as a bare file name that did not resolve from the job, a run from
+    // the job's own folder an absolute path). Planned by a relative path, by its bare name
+    // from its own folder, by an absolute path from `/`, by a `..` path from another
+    // folder, and the copy: the same layout.json and report.html, byte for byte.
+    let t = tempfile::tempdir().expect("temp dir");
+    let src = root().join("examples/profile");
+    copy_files(&src, &t.path().join("a"));
+    copy_files(&src, &t.path().join("b"));
+    std::fs::create_dir_all(t.path().join("elsewhere")).expect("mkdir");
+    let abs = t.path().join("a/job.toml");
+    let abs = abs.to_str().expect("utf-8");
+    let variants: [(&str, PathBuf, &str); 5] = [
+        ("relative", t.path().to_path_buf(), "a/job.toml"),
+        ("bare name", t.path().join("a"), "job.toml"),
+        ("absolute", PathBuf::from("/"), abs),
+        (
+            "another folder",
+            t.path().join("elsewhere"),
+            "../a/job.toml",
+        ),
+        ("a copy", t.path().to_path_buf(), "b/job.toml"),
+    ];
+    let mut first: Option<(Vec<u8>, Vec<u8>)> = None;
+    for (what, cwd, job) in &variants {
+        let o = clampwise(&["plan", job], Some(cwd));
+        assert_eq!(o.status.code(), Some(0), "{what}: {}", stderr(&o));
+        let job = cwd.join(job);
+        let out = job.parent().expect("folder").join("out");
+        let layout = std::fs::read(out.join("layout.json")).expect("layout");
+        let report = std::fs::read(out.join("report.html")).expect("report");
+        let doc = LayoutDoc::read(&out.join("layout.json")).expect("layout reads");
+        for f in &doc.inputs {
+            assert!(
+                job.parent().expect("folder").join(&f.path).is_file(),
+                "{what}: {} does not resolve from the job's folder",
+                f.path
+            );
+            let from = f.from_layout.as_deref().expect("path from the layout");
+            assert!(
+                out.join(from).is_file(),
+                "{what}: {from} does not resolve from the layout's folder"
+            );
+        }
+        match &first {
+            None => first = Some((layout, report)),
+            Some((l, r)) => {
+                assert!(
+                    *l == layout,
+                    "{what}: layout.json differs:\n{}",
+                    String::from_utf8_lossy(&layout)
+                );
+                assert!(*r == report, "{what}: report.html differs");
+            }
+        }
+    }
+}
+
+#[test]
 fn planned_usd_stage_passes_usd_core_validators() {
     let (dir, code, _) = run_plan(&example("bracket"), None);
     assert_eq!(code, 0);
@@ -565,13 +625,13 @@ fn a_rerun_into_a_used_folder_leaves_only_its_own_outputs() {
 }
 
 /// Two boxes stacked in one URDF (issue 18: `plan` once panicked in the measure engine on
-/// such a stack). With a fixed and a revolute joint, two seeds: the plan finishes and
-/// reports a layout. Closure locating: the engine in ℝ^12 is what is under test, and a
-/// flush stack of equal cubes needs a locator per body on each datum face.
+/// such a stack for seeds 0 and 1). With a fixed and a revolute joint, every seed 0–9: the
+/// plan finishes and reports a layout. Closure locating: the engine in ℝ^12 is what is
+/// under test, and a flush stack of equal cubes needs a locator per body on each datum face.
 #[test]
 fn two_box_urdf_stack_plans() {
     let dir = tempfile::tempdir().expect("temp dir");
-    for (seed, joint) in [(0, "fixed"), (1, "revolute")] {
+    for joint in ["fixed", "revolute"] {
         let extra = if joint == "revolute" {
             r#"<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>"#
         } else {
@@ -586,21 +646,28 @@ fn two_box_urdf_stack_plans() {
 </robot>
 "#
         );
-        std::fs::write(dir.path().join("stack.urdf"), urdf).expect("write urdf");
-        let job = format!(
-            "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nname = \"stack\"\n\n\
-             [[parts]]\nid = \"stack\"\nsource = \"stack.urdf\"\n\n\
-             [assembly]\ncontacts = \"auto\"\ntolerance = 0.05\n\n\
-             [mechanics]\nunits = \"mm\"\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
-             [goal]\nkind = \"min-cover\"\nquality = 0.004\nseed = {seed}\n\n\
-             [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
-             [fixturing]\nlocating = \"closure\"\n\n\
-             [outputs]\nfiles = [\"layout.json\"]\n"
-        );
-        let job_file = dir.path().join(format!("job{seed}.toml"));
-        std::fs::write(&job_file, job).expect("write job");
-        let (_out, code, v) = run_plan(&job_file, None);
-        assert_eq!(code, 0, "{joint} joint, seed {seed}: {v}");
-        assert_eq!(v["bodies"], 2, "{v}");
+        std::fs::write(dir.path().join(format!("{joint}.urdf")), urdf).expect("write urdf");
+        for seed in 0..10 {
+            let job = format!(
+                "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[job]\nname = \"stack\"\n\n\
+                 [[parts]]\nid = \"stack\"\nsource = \"{joint}.urdf\"\n\n\
+                 [assembly]\ncontacts = \"auto\"\ntolerance = 0.05\n\n\
+                 [mechanics]\nunits = \"mm\"\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
+                 [goal]\nkind = \"min-cover\"\nquality = 0.004\nseed = {seed}\n\n\
+                 [placement]\nrotation_step = 90.0\ntranslation_samples = 1\n\n\
+                 [fixturing]\nlocating = \"closure\"\n\n\
+                 [outputs]\nfiles = [\"layout.json\"]\n"
+            );
+            let job_file = dir.path().join(format!("{joint}{seed}.toml"));
+            std::fs::write(&job_file, job).expect("write job");
+            let t = std::time::Instant::now();
+            let (_out, code, v) = run_plan(&job_file, None);
+            eprintln!(
+                "two-box stack, {joint} joint, seed {seed}: {:?}",
+                t.elapsed()
+            );
+            assert_eq!(code, 0, "{joint} joint, seed {seed}: {v}");
+            assert_eq!(v["bodies"], 2, "{v}");
+        }
     }
 }

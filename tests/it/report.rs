@@ -14,7 +14,7 @@ use clampwise::doc::grasp::ForceModelName;
 use clampwise::doc::layout::LayoutDoc;
 use clampwise::report::html::SECTION_IDS;
 
-use super::common::{clampwise, have_external, root, stderr, stdout};
+use super::common::{clampwise, copy_example, have_external, root, stderr, stdout};
 
 // ---------------------------------------------------------------------------------------
 // A small strict HTML checker.
@@ -568,21 +568,6 @@ fn report_of_every_example() {
     for n in &names {
         check_example(n);
     }
-}
-
-/// A copy of an example folder (its job and files, no outputs) in a temp dir.
-fn copy_example(name: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let src = root().join("examples").join(name);
-    let dst = dir.path().join(name);
-    std::fs::create_dir_all(&dst).expect("mkdir");
-    for e in std::fs::read_dir(&src).expect("example") {
-        let e = e.expect("entry");
-        if e.path().is_file() {
-            std::fs::copy(e.path(), dst.join(e.file_name())).expect("copy");
-        }
-    }
-    (dir, dst.join("job.toml"))
 }
 
 #[test]
