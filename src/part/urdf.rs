@@ -63,6 +63,27 @@ fn link_place(text: &str, link: &str, detail: Option<&str>) -> String {
     s
 }
 
+/// The 1-based line of the first attribute `xmlns:xmlns` outside a comment: a declaration
+/// of the reserved prefix `xmlns`, which Namespaces in XML 1.0 (§3, "it MUST NOT be
+/// declared") forbids and on which the URDF reader's XML layer (RustyXML 0.3) panics
+/// instead of failing (found by the `urdf` fuzz target).
+fn reserved_prefix_declaration(text: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(k) = text[from..].find("xmlns:xmlns") {
+        let at = from + k;
+        from = at + "xmlns:xmlns".len();
+        let is_attribute = text[from..].trim_start().starts_with('=');
+        let before = &text[..at];
+        let in_comment = before
+            .rfind("<!--")
+            .is_some_and(|open| before.rfind("-->").is_none_or(|close| close < open));
+        if is_attribute && !in_comment {
+            return Some(before.bytes().filter(|&b| b == b'\n').count() + 1);
+        }
+    }
+    None
+}
+
 /// Finds the first tag-nesting error of an XML text: `(line, description)`. Only used to
 /// place the parser's error, which does not say where it happened.
 pub fn xml_nesting_error(text: &str) -> Option<(usize, String)> {
@@ -273,6 +294,14 @@ pub(crate) fn load_urdf(path: &Path, options: &LoadOptions) -> Result<Loaded> {
             format!("XML elements nest deeper than {MAX_URDF_XML_DEPTH} levels (bound of formats/limits.md)"),
         )
         .with_hint("a URDF nests <robot>, <link>, <collision>, <geometry>, <mesh>: links are siblings joined by <joint> elements"));
+    }
+    if let Some(line) = reserved_prefix_declaration(&text) {
+        return Err(Error::input(
+            path,
+            format!("line {line}"),
+            "malformed URDF: the attribute xmlns:xmlns declares the reserved prefix `xmlns`, which XML namespaces forbid",
+        )
+        .with_hint("delete the xmlns:xmlns attribute (a xacro namespace is declared as xmlns:xacro=\"http://www.ros.org/wiki/xacro\")"));
     }
     let robot = urdf_rs::read_from_string(&text).map_err(|e| {
         let (place, detail) = match xml_nesting_error(&text) {
@@ -626,6 +655,24 @@ mod tests {
     }
     fn rz(a: f64) -> Matrix3<f64> {
         Matrix3::new(a.cos(), -a.sin(), 0., a.sin(), a.cos(), 0., 0., 0., 1.)
+    }
+
+    #[test]
+    fn a_declaration_of_the_reserved_xmlns_prefix_is_found_outside_comments() {
+        let t = "<robot name=\"r\">\n<link name=\"a\" xmlns:xmlns = \"x\"/>\n</robot>";
+        assert_eq!(reserved_prefix_declaration(t), Some(2));
+        assert_eq!(
+            reserved_prefix_declaration("<!-- xmlns:xmlns=\"x\" --><robot/>"),
+            None
+        );
+        assert_eq!(
+            reserved_prefix_declaration("<robot name=\"xmlns:xmlns\"/>"),
+            None
+        );
+        assert_eq!(
+            reserved_prefix_declaration("<robot xmlns:xacro=\"http://www.ros.org/wiki/xacro\"/>"),
+            None
+        );
     }
 
     #[test]

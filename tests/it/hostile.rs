@@ -1046,3 +1046,42 @@ fn sigkill_leaves_only_temporary_names_beside_one_run_and_the_next_run_removes_t
     }
     assert!(temps_seen > 0, "no SIGKILL landed in the write section");
 }
+
+// --- found by the fuzz targets ---------------------------------------------------------
+
+#[test]
+fn a_urdf_declaring_the_reserved_xmlns_prefix_is_bad_input_not_a_panic() {
+    // Found by the `urdf` target: a mutation of a xacro-generated robot whose root says
+    // `xmlns:xmlns="…"` panicked inside the URDF reader's XML layer ("No namespace prefix
+    // bound"), on `inspect` and `plan` alike. Bad input now, with the line.
+    let d = tmp();
+    write(
+        d.path(),
+        "r.urdf",
+        "<?xml version=\"1.0\"?>\n<robot name=\"r\" xmlns:xmlns=\"http://www.ros.org/wiki/xacro\">\n\
+         <link name=\"a\"><collision><geometry><box size=\"0.1 0.1 0.1\"/></geometry></collision></link>\n</robot>\n",
+    );
+    let r = expect(&["inspect", "r.urdf"], d.path(), 2, "xmlns:xmlns");
+    assert!(r.err.contains("r.urdf: line 2:"), "{}", r.err);
+    assert!(!r.err.contains("panicked"), "{}", r.err);
+    write(
+        d.path(),
+        "job.toml",
+        "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n[[parts]]\nid = \"r\"\nsource = \"r.urdf\"\n",
+    );
+    expect(
+        &["plan", "job.toml", "-o", "out"],
+        d.path(),
+        2,
+        "reserved prefix",
+    );
+    assert!(!d.path().join("out").exists(), "nothing written");
+    // A xacro namespace declared properly still reads.
+    write(
+        d.path(),
+        "r.urdf",
+        "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n\
+         <link name=\"a\"><collision><geometry><box size=\"0.1 0.1 0.1\"/></geometry></collision></link>\n</robot>\n",
+    );
+    expect(&["inspect", "r.urdf"], d.path(), 0, "");
+}
