@@ -47,6 +47,14 @@
 //! over `F`'s vertices; so `λ·x ∈ [0, y] ⊆ P` whenever `λ·h_L(a_F) ≤ b_F`. Using the
 //! smallest vertex offset makes the bound independent of how accurately the normal was
 //! computed; only the surface's topology matters, which beneath–beyond keeps.
+//! Closed here means: every ridge of a facet is shared, as a vertex set, with exactly one
+//! other facet (a cycle mod 2). The surface may meet itself along a (d−3)-face — the
+//! tolerance of the visibility test can pinch a visible region — without harm: each step
+//! replaces facets the new point lies strictly beyond by the cone from it, which leaves
+//! the origin's winding number mod 2 at one, so every ray still crosses the surface. What
+//! must hold is that every pairing joins equal ridges; the connection walk and the
+//! re-pointing of outside neighbours check it (a pinched surface is where the first
+//! matching slot can be the wrong one: the cause of issue 18's two-box panic).
 //!
 //! ## Tolerance policy
 //! All tolerances are relative to the scale `s = Σ_j max_{w ∈ G_j} |w|` (an upper bound on
@@ -978,8 +986,7 @@ impl<'a> Engine<'a> {
     }
 
     /// True when the ridge of facet `g` opposite position `j` equals the ridge of `h`
-    /// opposite `k` (both facets contain `s`, at neither position). O(d) with vertex
-    /// stamps.
+    /// opposite `k` as a vertex set. O(d) with vertex stamps.
     fn same_ridge(&mut self, g: u32, j: u32, h: u32, k: u32) -> bool {
         let d = self.d;
         self.vstamp = self.vstamp.wrapping_add(1);
@@ -999,10 +1006,10 @@ impl<'a> Engine<'a> {
 
     /// Beneath–beyond insertion of vertex `s` seen from facet `start`. Returns `false`
     /// when the new facets could not all be connected (a ridge through `s` with no
-    /// partner: the visibility test, decided facet by facet with a tolerance, gave a
-    /// visible region whose horizon is not a closed cycle of ridges). The surface is then
-    /// no longer closed and the caller must stop: the bounds it held *before* this step
-    /// stay certified, none after it would be.
+    /// partner). With every pairing between equal ridges each (d−3)-face of the horizon
+    /// lies in an even number of its ridges and the hash fallback connects them all, so
+    /// this is a guard, not an expected path: the surface would no longer be closed and
+    /// the caller must stop; the bounds it held *before* this step stay certified.
     fn insert(&mut self, s: u32, start: u32) -> bool {
         let d = self.d;
         let eps = FACET_EPS * self.scale;
@@ -1044,6 +1051,9 @@ impl<'a> Engine<'a> {
         for &f in &w.visible {
             self.facets[f as usize].alive = false;
         }
+        if self.vmark.len() < self.vertex_count() {
+            self.vmark.resize(self.vertex_count(), 0);
+        }
         w.new.clear();
         for &(f, i) in &w.horizon {
             let fo = f as usize * d;
@@ -1060,8 +1070,13 @@ impl<'a> Engine<'a> {
             let id = self.push_facet(true);
             // Re-point the outside neighbour, and the removed facet's slot to the new
             // facet (read by the walk below; removed facets are never traversed again).
+            // The slot of `n` across the same ridge: `n` may meet `f` across two ridges
+            // where the surface is pinched, so the first slot naming `f` can be the wrong
+            // one (the same ridge, as a vertex set, is what keeps every ridge paired).
             let no = n as usize * d;
-            if let Some(j) = self.fnbr[no..no + d].iter().position(|&x| x == f) {
+            if let Some(j) = (0..d)
+                .find(|&j| self.fnbr[no + j] == f && self.same_ridge(id, i as u32, n, j as u32))
+            {
                 self.fnbr[no + j] = id;
             }
             self.fnbr[fo + i] = id;
@@ -1074,6 +1089,7 @@ impl<'a> Engine<'a> {
         // slot points to a new facet (a horizon ridge). O(d) per step and local; any
         // ridge the walk cannot close (inconsistent visibility) is matched by hashing.
         let first_new = w.new.first().copied().unwrap_or(u32::MAX);
+
         w.left.clear();
         for a in 0..w.new.len() {
             let g = w.new[a];
@@ -1109,8 +1125,21 @@ impl<'a> Engine<'a> {
                     };
                     (cur, keep, drop) = (nx, q, p);
                 }
+                #[cfg(test)]
+                if let Some((h, k)) = found {
+                    if h != g
+                        && self.fnbr[h as usize * d + k] == u32::MAX
+                        && !self.same_ridge(g, j as u32, h, k as u32)
+                    {
+                        probe::MISMATCH.with(|c| c.set(c.get() + 1));
+                    }
+                }
                 match found {
-                    Some((h, k)) if h != g && self.fnbr[h as usize * d + k] == u32::MAX => {
+                    Some((h, k))
+                        if h != g
+                            && self.fnbr[h as usize * d + k] == u32::MAX
+                            && (walk_unchecked() || self.same_ridge(g, j as u32, h, k as u32)) =>
+                    {
                         self.fnbr[g as usize * d + j] = h;
                         self.fnbr[h as usize * d + k] = g;
                     }
@@ -1120,9 +1149,6 @@ impl<'a> Engine<'a> {
         }
         // Fallback: an open-addressing table keyed by the hash of each left ridge's
         // vertex set; equal hashes are confirmed by comparing the vertex sets.
-        if self.vmark.len() < self.vertex_count() {
-            self.vmark.resize(self.vertex_count(), 0);
-        }
         let count = w.left.len();
         let size = (2 * count).next_power_of_two().max(4);
         let mask = size - 1;
@@ -1156,10 +1182,16 @@ impl<'a> Engine<'a> {
                 slot = (slot + 1) & mask;
             }
         }
+        #[cfg(test)]
+        probe::after_insert(self, &w);
         let closed = w.new.iter().all(|&g| {
             let go = g as usize * d;
             self.fnbr[go..go + d].iter().all(|&n| n != u32::MAX)
         });
+        #[cfg(test)]
+        if !closed {
+            probe::OPEN.with(|c| c.set(c.get() + 1));
+        }
         if closed {
             for &g in &w.new {
                 let f = &self.facets[g as usize];
@@ -1421,6 +1453,8 @@ impl<'a> Engine<'a> {
             };
             return (r, Vec::new());
         };
+        #[cfg(test)]
+        probe::at_end(&self);
         let lower = self.facets[f as usize].key;
         let mut support: Vec<usize> = self
             .verts(f)
@@ -1502,6 +1536,124 @@ fn complement_direction(basis: &[f64], d: usize) -> Vec<f64> {
         }
     }
     best.iter().map(|x| x / bn).collect()
+}
+
+#[cfg(test)]
+fn walk_unchecked() -> bool {
+    probe::unchecked()
+}
+#[cfg(not(test))]
+fn walk_unchecked() -> bool {
+    false
+}
+
+/// Test-only probes of [`Engine::insert`]: how often the tolerance pinched a visible set,
+/// and the first combinatorial defect of the surface.
+#[cfg(test)]
+mod probe {
+    use super::{Engine, InsertWork};
+    use std::cell::{Cell, RefCell};
+    use std::collections::HashMap;
+
+    thread_local! {
+        /// Insertions whose horizon held some (d−3)-face more than twice (counted while
+        /// `CHECK` is on).
+        pub static PINCHED: Cell<usize> = const { Cell::new(0) };
+        /// Insertions seen.
+        pub static INSERTS: Cell<usize> = const { Cell::new(0) };
+        /// Count pinches at every insertion and check the whole surface at the end of
+        /// every run.
+        pub static CHECK: Cell<bool> = const { Cell::new(false) };
+        /// Walk matches whose ridges differ as vertex sets.
+        pub static MISMATCH: Cell<usize> = const { Cell::new(0) };
+        /// Insertions that left a ridge unconnected.
+        pub static OPEN: Cell<usize> = const { Cell::new(0) };
+        /// Accept the walk's match unchecked (the engine before the fix).
+        pub static UNCHECKED: Cell<bool> = const { Cell::new(false) };
+        /// The first defect found.
+        pub static DEFECT: RefCell<Option<String>> = const { RefCell::new(None) };
+    }
+
+    fn sorted_without(vs: &[u32], skip: &[usize]) -> Vec<u32> {
+        let mut r: Vec<u32> = vs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !skip.contains(k))
+            .map(|(_, &v)| v)
+            .collect();
+        r.sort_unstable();
+        r
+    }
+
+    pub(super) fn unchecked() -> bool {
+        UNCHECKED.with(|c| c.get())
+    }
+
+    pub(super) fn after_insert(e: &Engine, w: &InsertWork) {
+        INSERTS.with(|c| c.set(c.get() + 1));
+        if !CHECK.with(|c| c.get()) {
+            return;
+        }
+        let d = e.d;
+        let mut faces: HashMap<Vec<u32>, usize> = HashMap::new();
+        for &(f, i) in &w.horizon {
+            for k in 0..d {
+                if k != i {
+                    *faces
+                        .entry(sorted_without(e.verts(f), &[i, k]))
+                        .or_default() += 1;
+                }
+            }
+        }
+        if faces.values().any(|&c| c > 2) {
+            PINCHED.with(|c| c.set(c.get() + 1));
+        }
+    }
+
+    /// At the end of a run (with `CHECK` on): the final surface, whose smallest key is
+    /// the lower bound, is checked whole.
+    pub(super) fn at_end(e: &Engine) {
+        if CHECK.with(|c| c.get()) && DEFECT.with(|x| x.borrow().is_none()) {
+            if let Some(msg) = surface_defect(e) {
+                DEFECT.with(|x| *x.borrow_mut() = Some(msg));
+            }
+        }
+    }
+
+    /// The first violation of what the lower bound needs of the surface: every slot of a
+    /// live facet names a live facet that holds the same ridge (as a vertex set) and
+    /// points back. (Around a (d−3)-face the facets may form several cycles — a pinch —
+    /// without harm: see the module's "Why the bounds are certified".)
+    pub(super) fn surface_defect(e: &Engine) -> Option<String> {
+        let d = e.d;
+        for (g, f) in e.facets.iter().enumerate() {
+            if !f.alive {
+                continue;
+            }
+            let g = g as u32;
+            let vs = e.verts(g);
+            for j in 0..d {
+                let h = e.fnbr[g as usize * d + j];
+                if h == u32::MAX {
+                    return Some(format!("facet {g}: slot {j} unset"));
+                }
+                if !e.facets[h as usize].alive {
+                    return Some(format!("facet {g}: slot {j} names removed facet {h}"));
+                }
+                let ridge = sorted_without(vs, &[j]);
+                let hv = e.verts(h);
+                let Some(k) = (0..d).find(|&k| sorted_without(hv, &[k]) == ridge) else {
+                    return Some(format!(
+                        "facet {g}: neighbour {h} lacks the ridge of slot {j}"
+                    ));
+                };
+                if e.fnbr[h as usize * d + k] != g {
+                    return Some(format!("facet {g}: neighbour {h} does not point back"));
+                }
+            }
+        }
+        None
+    }
 }
 
 #[cfg(test)]
@@ -1711,5 +1863,113 @@ mod stack_tests {
             }
         }
         assert!(closed >= 20, "{closed}");
+    }
+}
+
+#[cfg(test)]
+mod pinch_tests {
+    //! Issue 18's engine bug at its cause. Two boxes stacked once panicked `plan` with an
+    //! index of u32::MAX in `insert`: a neighbour slot left unconnected by the insertion
+    //! before. The chain: the visibility test, facet by facet with a tolerance, can give a
+    //! *pinched* visible region (s beyond two facets around a (d−3)-face and within the
+    //! tolerance of one between them), so the surface after the step meets itself along
+    //! that face; a later step's local walk about such a face rotates into the other sheet
+    //! and returned a facet whose ridge differs from the one being matched; pairing those
+    //! broke the even count of every ridge the hash fallback relies on, and one ridge was
+    //! left without a partner. The fix: a walk's match is accepted only when the two
+    //! ridges are the same vertex set (`same_ridge`, O(d)); every pairing is then between
+    //! equal ridges, each (d−3)-face of a horizon lies in an even number of its ridges, and
+    //! the hash fallback connects all new facets.
+    use super::*;
+    use crate::measure::cross;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// `n` points of the lattice {−1, 0, 1}^d, each coordinate moved by up to `jitter`:
+    /// near-degenerate sets whose facets nearly coincide.
+    fn near_lattice(seed: u64, d: usize, n: usize, jitter: f64) -> Vec<DVector<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                DVector::from_iterator(
+                    d,
+                    (0..d).map(|_| {
+                        rng.random_range(-1..=1) as f64 + rng.random_range(-1.0..1.0) * jitter
+                    }),
+                )
+            })
+            .collect()
+    }
+
+    fn counters() -> (usize, usize, usize) {
+        (
+            probe::PINCHED.with(|c| c.get()),
+            probe::MISMATCH.with(|c| c.get()),
+            probe::OPEN.with(|c| c.get()),
+        )
+    }
+
+    /// Minkowski sums of near-lattice triples in ℝ⁸: 35 of seeds 0–399 left an insertion
+    /// open in the engine before the fix (seeds 3, 17, 19 and 39 among the first 40).
+    fn sum_set(seed: u64) -> SupportSet {
+        let pts = near_lattice(seed, 8, 22, 1e-10);
+        let groups: Vec<Vec<DVector<f64>>> = pts.chunks(3).map(|c| c.to_vec()).collect();
+        SupportSet::minkowski(&groups)
+    }
+
+    #[test]
+    fn the_walk_pairs_only_equal_ridges_so_pinched_surfaces_stay_closed() {
+        const SEEDS: std::ops::Range<u64> = 0..40;
+        // The engine before the fix: the walk's match taken unchecked.
+        probe::UNCHECKED.with(|c| c.set(true));
+        let (_, _, open0) = counters();
+        for seed in SEEDS {
+            run(&sum_set(seed), &Target::Ball, &Tolerance::default(), None);
+        }
+        let (_, wrong, open1) = counters();
+        assert!(
+            open1 - open0 >= 4,
+            "the old engine's failure is no longer reproduced"
+        );
+        assert!(wrong > 0);
+        // The engine: every insertion connected, every slot a live facet with the same
+        // ridge pointing back, after every insertion.
+        probe::UNCHECKED.with(|c| c.set(false));
+        probe::CHECK.with(|c| c.set(true));
+        let (pinched0, _, _) = counters();
+        let mut closed = 0;
+        for seed in SEEDS {
+            let set = sum_set(seed);
+            let r = run(&set, &Target::Ball, &Tolerance::default(), None);
+            if let Some(m) = probe::DEFECT.with(|x| x.borrow_mut().take()) {
+                panic!("seed {seed}: {m}");
+            }
+            let b = &r.bounds;
+            assert!(b.lower.is_finite() && b.upper.is_finite() && b.lower <= b.upper);
+            if r.closure {
+                closed += 1;
+                // The axis-ray LP bracket is certified independently: the two overlap.
+                let lp = cross::axis_ray_bounds(&set, &Target::Ball)
+                    .expect("LP")
+                    .expect("ball target");
+                assert!(lp.lower <= b.upper * (1.0 + 1e-7), "{seed}: {lp:?} {b:?}");
+                assert!(b.lower <= lp.upper * (1.0 + 1e-7), "{seed}: {lp:?} {b:?}");
+            }
+        }
+        probe::CHECK.with(|c| c.set(false));
+        let (pinched1, _, open2) = counters();
+        assert_eq!(open2, open1, "an insertion left a ridge unconnected");
+        assert!(
+            pinched1 > pinched0,
+            "no pinched visible region: the cause is not exercised"
+        );
+        assert!(closed >= 20, "{closed}");
+        eprintln!(
+            "old engine: {} open insertions, {wrong} walk matches of differing ridges; \
+             engine: {} pinched insertions, none open, {closed} of {} with closure",
+            open1 - open0,
+            pinched1 - pinched0,
+            SEEDS.end
+        );
     }
 }

@@ -63,22 +63,20 @@ fn link_place(text: &str, link: &str, detail: Option<&str>) -> String {
     s
 }
 
-/// The 1-based line of the first attribute `xmlns:xmlns` outside a comment: a declaration
-/// of the reserved prefix `xmlns`, which Namespaces in XML 1.0 (§3, "it MUST NOT be
-/// declared") forbids and on which the URDF reader's XML layer (RustyXML 0.3) panics
-/// instead of failing (found by the `urdf` fuzz target).
+/// The 1-based line of the first `xmlns:xmlns` followed by `=`, anywhere in the text: a
+/// declaration of the reserved prefix `xmlns`, which Namespaces in XML 1.0 (§3, "it MUST
+/// NOT be declared") forbids and on which the URDF reader's XML layer (RustyXML 0.3)
+/// panics instead of failing (found twice by the `urdf` fuzz target). Comments are not
+/// exempt: what the XML layer reads as a comment depends on its own lexing of malformed
+/// text (the second crash hid the attribute behind an unclosed `<!--` that the reader did
+/// not take for one), and no URDF needs the text.
 fn reserved_prefix_declaration(text: &str) -> Option<usize> {
     let mut from = 0;
     while let Some(k) = text[from..].find("xmlns:xmlns") {
         let at = from + k;
         from = at + "xmlns:xmlns".len();
-        let is_attribute = text[from..].trim_start().starts_with('=');
-        let before = &text[..at];
-        let in_comment = before
-            .rfind("<!--")
-            .is_some_and(|open| before.rfind("-->").is_none_or(|close| close < open));
-        if is_attribute && !in_comment {
-            return Some(before.bytes().filter(|&b| b == b'\n').count() + 1);
+        if text[from..].trim_start().starts_with('=') {
+            return Some(text[..at].bytes().filter(|&b| b == b'\n').count() + 1);
         }
     }
     None
@@ -301,7 +299,7 @@ pub(crate) fn load_urdf(path: &Path, options: &LoadOptions) -> Result<Loaded> {
             format!("line {line}"),
             "malformed URDF: the attribute xmlns:xmlns declares the reserved prefix `xmlns`, which XML namespaces forbid",
         )
-        .with_hint("delete the xmlns:xmlns attribute (a xacro namespace is declared as xmlns:xacro=\"http://www.ros.org/wiki/xacro\")"));
+        .with_hint("delete the xmlns:xmlns declaration, in a comment too (a xacro namespace is declared as xmlns:xacro=\"http://www.ros.org/wiki/xacro\")"));
     }
     let robot = urdf_rs::read_from_string(&text).map_err(|e| {
         let (place, detail) = match xml_nesting_error(&text) {
@@ -658,12 +656,17 @@ mod tests {
     }
 
     #[test]
-    fn a_declaration_of_the_reserved_xmlns_prefix_is_found_outside_comments() {
+    fn a_declaration_of_the_reserved_xmlns_prefix_is_found_anywhere() {
         let t = "<robot name=\"r\">\n<link name=\"a\" xmlns:xmlns = \"x\"/>\n</robot>";
         assert_eq!(reserved_prefix_declaration(t), Some(2));
+        // In a comment too: the second fuzz crash hid it behind an unclosed `<!--`.
         assert_eq!(
             reserved_prefix_declaration("<!-- xmlns:xmlns=\"x\" --><robot/>"),
-            None
+            Some(1)
+        );
+        assert_eq!(
+            reserved_prefix_declaration("<!-- ==\u{1}->\n<robot xmlns:xmlns=\"x\"/>"),
+            Some(2)
         );
         assert_eq!(
             reserved_prefix_declaration("<robot name=\"xmlns:xmlns\"/>"),

@@ -1084,4 +1084,11 @@ fn a_urdf_declaring_the_reserved_xmlns_prefix_is_bad_input_not_a_panic() {
          <link name=\"a\"><collision><geometry><box size=\"0.1 0.1 0.1\"/></geometry></collision></link>\n</robot>\n",
     );
     expect(&["inspect", "r.urdf"], d.path(), 0, "");
+    // The second crash, as the fuzz target wrote it: the declaration after an unclosed
+    // `<!--` (with NUL bytes) that the XML layer did not read as a comment.
+    let crash = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/bad/fuzz_urdf_unclosed_comment_xmlns.urdf");
+    let crash = crash.to_str().expect("utf-8 path");
+    let r = expect(&["inspect", crash], d.path(), 2, "xmlns:xmlns");
+    assert!(!r.err.contains("panicked"), "{}", r.err);
 }
