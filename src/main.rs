@@ -10,6 +10,14 @@ fn main() -> ExitCode {
     if let Err(e) = clampwise::signals::install() {
         eprintln!("warning: cannot install the signal handlers: {e}");
     }
+    // A panic inside the STEP tessellator is caught and reported as bad input naming the
+    // face; its raw message before that error would only be noise. Others print as usual.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !clampwise::part::step::is_caught_tessellation_panic(info.location()) {
+            default_hook(info);
+        }
+    }));
     let args = <cli::Cli as clap::Parser>::parse();
     match cli::run(args) {
         Ok(cli::Outcome::Success) => ExitCode::from(0),

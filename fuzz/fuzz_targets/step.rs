@@ -4,5 +4,22 @@
 mod common;
 
 use libfuzzer_sys::fuzz_target;
+use std::sync::Once;
 
-fuzz_target!(|data: &[u8]| common::part_target("step", data, &Default::default()));
+static HOOK: Once = Once::new();
+
+fuzz_target!(|data: &[u8]| {
+    // libFuzzer's panic hook aborts on every panic, caught or not. A panic inside the
+    // truck tessellator is caught by design (`part::step::mesh::tessellate_face` turns it
+    // into a bad-input error naming the face: the STEP target's first crash, a face whose
+    // boundary truck indexes past its end), so only those pass; any other panic is a crash.
+    HOOK.call_once(|| {
+        let abort = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !clampwise::part::step::is_caught_tessellation_panic(info.location()) {
+                abort(info);
+            }
+        }));
+    });
+    common::part_target("step", data, &Default::default())
+});

@@ -42,6 +42,15 @@ pub const RETRY_DIVISOR: f64 = 2.0;
 /// Retries of a body whose mesh is not closed.
 pub const OPEN_RETRIES: usize = 2;
 
+/// True when a panic at `location` is one the STEP loader catches by design: the truck
+/// tessellator indexes past malformed face boundaries (found by the `step` fuzz target),
+/// and each face's tessellation runs under `catch_unwind`, which turns the panic into a
+/// bad-input error naming the face. A panic hook can stay silent on these (the error that
+/// follows says what happened); every other panic is a bug and must print.
+pub fn is_caught_tessellation_panic(location: Option<&std::panic::Location<'_>>) -> bool {
+    location.is_some_and(|l| l.file().contains("truck-meshalgo"))
+}
+
 /// How STEP files are tessellated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepOptions {

@@ -1092,3 +1092,36 @@ fn a_urdf_declaring_the_reserved_xmlns_prefix_is_bad_input_not_a_panic() {
     let r = expect(&["inspect", crash], d.path(), 2, "xmlns:xmlns");
     assert!(!r.err.contains("panicked"), "{}", r.err);
 }
+
+#[test]
+fn a_step_face_the_tessellator_cannot_mesh_is_bad_input_naming_the_face_without_a_panic_message() {
+    // Found by the `step` target: two mutations of the shipped dm1 part (a misspelt entity
+    // name and one coordinate) make the truck tessellator index past a face boundary. The
+    // loader catches it per face; the run is bad input naming the face, and the panic's
+    // own message is not printed before the error.
+    let d = tmp();
+    let dm1 = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/step/dm1-id-214.stp"),
+    )
+    .expect("dm1");
+    let bad = dm1
+        .replacen(
+            "#1388=CARTESIAN_POINT('E12'",
+            "#1388=CARTESIAN_P_INT('E12'",
+            1,
+        )
+        .replacen(
+            "#1416=CARTESIAN_POINT('F3',(0.295275590551181,-0.393700787401575,",
+            "#1416=CARTESIAN_POINT('F3',(0.295275590551181,-0.393707087401575,",
+            1,
+        );
+    assert_ne!(bad, dm1);
+    write(d.path(), "dm1.stp", &bad);
+    let r = expect(&["inspect", "dm1.stp"], d.path(), 2, "tessellation failed");
+    assert!(
+        r.err.contains("dm1.stp: #1414 ADVANCED_FACE (line 1808)"),
+        "{}",
+        r.err
+    );
+    assert!(!r.err.contains("panicked"), "{}", r.err);
+}
