@@ -1,5 +1,6 @@
 #![no_main]
-//! STEP text → the part loader (parse, product tree, units, tessellation with its budgets).
+//! STEP text → the part loader (parse, product tree, units, tessellation with its budgets:
+//! 3 s of time here, so that a face that does not end is the loader's error, not a timeout).
 #[path = "common.rs"]
 mod common;
 
@@ -21,5 +22,14 @@ fuzz_target!(|data: &[u8]| {
             }
         }));
     });
-    common::part_target("step", data, &Default::default())
+    // A time budget under libFuzzer's 10 s timeout: a face still tessellating at the
+    // deadline is abandoned and the file is bad input (the target's second finding).
+    let opts = clampwise::part::LoadOptions {
+        step: clampwise::part::StepOptions {
+            time_limit: std::time::Duration::from_secs(3),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    common::part_target("step", data, &opts)
 });

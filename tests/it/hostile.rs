@@ -1093,6 +1093,14 @@ fn a_urdf_declaring_the_reserved_xmlns_prefix_is_bad_input_not_a_panic() {
     assert!(!r.err.contains("panicked"), "{}", r.err);
 }
 
+/// The shipped dm1 STEP part (the STEP target's seed that its findings mutate).
+fn shipped_dm1() -> String {
+    std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/step/dm1-id-214.stp"),
+    )
+    .expect("dm1")
+}
+
 #[test]
 fn a_step_face_the_tessellator_cannot_mesh_is_bad_input_naming_the_face_without_a_panic_message() {
     // Found by the `step` target: two mutations of the shipped dm1 part (a misspelt entity
@@ -1100,10 +1108,7 @@ fn a_step_face_the_tessellator_cannot_mesh_is_bad_input_naming_the_face_without_
     // loader catches it per face; the run is bad input naming the face, and the panic's
     // own message is not printed before the error.
     let d = tmp();
-    let dm1 = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/step/dm1-id-214.stp"),
-    )
-    .expect("dm1");
+    let dm1 = shipped_dm1();
     let bad = dm1
         .replacen(
             "#1388=CARTESIAN_POINT('E12'",
@@ -1124,4 +1129,29 @@ fn a_step_face_the_tessellator_cannot_mesh_is_bad_input_naming_the_face_without_
         r.err
     );
     assert!(!r.err.contains("panicked"), "{}", r.err);
+}
+
+#[test]
+fn a_step_face_whose_tessellation_does_not_end_stops_at_the_time_budget() {
+    // Found by the `step` target: one coordinate of the shipped dm1 part shuffled to 6983
+    // (inches) sent truck's Delaunay refinement of a face into a run of over ten minutes;
+    // the loader's time budget was only checked between faces. A face still tessellating at
+    // the deadline is now abandoned: bad input naming the face, in the budget's time.
+    let d = tmp();
+    let dm1 = shipped_dm1();
+    let bad = dm1.replacen(
+        "#358=CARTESIAN_POINT('F4',(0.196850393700787,",
+        "#358=CARTESIAN_POINT('F4',(006983.1593700787,",
+        1,
+    );
+    assert_ne!(bad, dm1);
+    write(d.path(), "dm1.stp", &bad);
+    // `run` holds every hostile case to 2 s.
+    let r = expect(
+        &["inspect", "dm1.stp", "--step-time-limit", "1"],
+        d.path(),
+        2,
+        "over the time budget",
+    );
+    assert!(r.err.contains("ADVANCED_FACE"), "{}", r.err);
 }

@@ -9,10 +9,13 @@
 //! - after each pass every face is checked for triangles that leave its own boundary
 //!   (mis-trimmed faces: truck fills the whole parameter domain when a face's loops come out
 //!   clockwise); the boundary of the face's mesh must lie on the face's edge polylines;
-//! - the time budget is checked before every face, the triangle budget after every face.
+//! - the time budget is checked before every face, and a face still tessellating at the
+//!   deadline is abandoned (truck runs on its own threads); the triangle budget is checked
+//!   after every face.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{mpsc, OnceLock};
 use std::time::Instant;
 
 use nalgebra::Point3;
@@ -66,18 +69,40 @@ pub(crate) struct Budget {
 impl Budget {
     fn check_time(&self, g: &Graph, what: &str) -> Result<()> {
         if Instant::now() > self.deadline {
-            return Err(Error::input(
-                &g.file,
-                what,
-                format!(
-                    "over the time budget: tessellation did not finish in {:.1} s",
-                    (self.deadline - self.started).as_secs_f64()
-                ),
-            )
-            .with_hint("raise the budget (--step-time-limit; in a job: the part's step_time_limit), coarsen --step-tolerance, or repair the file in CAD"));
+            return Err(self.over_time(g, what));
         }
         Ok(())
     }
+
+    fn over_time(&self, g: &Graph, what: &str) -> Error {
+        Error::input(
+            &g.file,
+            what,
+            format!(
+                "over the time budget: tessellation did not finish in {:.1} s",
+                (self.deadline - self.started).as_secs_f64()
+            ),
+        )
+        .with_hint("raise the budget (--step-time-limit; in a job: the part's step_time_limit), coarsen --step-tolerance, or repair the file in CAD")
+    }
+}
+
+/// The threads truck tessellates on (as many as the machine has cores), apart from the
+/// caller's: a face whose tessellation does not end (the `step` fuzz target found a
+/// Delaunay refinement that ran for over ten minutes on a face one coordinate had pulled
+/// 7 000 units away) is abandoned at the file's deadline instead of holding the caller,
+/// and truck's own parallel loops never wait on caller threads blocked on a face. `None`
+/// when the pool cannot be started: faces then run on the caller's thread, and the
+/// deadline is only checked between them.
+fn tessellation_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("step-tessellation-{i}"))
+            .build()
+            .ok()
+    })
+    .as_ref()
 }
 
 /// A tessellated face: vertices (file units) and triangles.
@@ -198,21 +223,36 @@ pub(crate) fn bbox(pts: &[Point3<f64>]) -> Option<(Point3<f64>, Point3<f64>)> {
     Some((lo, hi))
 }
 
-fn tessellate_face(g: &Graph, face: &Face, tol: f64) -> Result<FaceMesh> {
+fn tessellate_face(g: &Graph, face: &Face, tol: f64, budget: &Budget) -> Result<FaceMesh> {
     let tol = tol.max(TRUCK_MIN_TOLERANCE);
-    let run = || {
-        let mut m = face.shell.triangulation(tol);
-        if m.faces[0].surface.is_none() {
-            m = face.shell.robust_triangulation(tol);
-        }
-        m
+    let shell = face.shell.clone();
+    let (tx, rx) = mpsc::channel();
+    let job = move || {
+        let run = || {
+            let mut m = shell.triangulation(tol);
+            if m.faces[0].surface.is_none() {
+                m = shell.robust_triangulation(tol);
+            }
+            m
+        };
+        let meshed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).map_err(|e| {
+            e.downcast_ref::<String>()
+                .cloned()
+                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default()
+        });
+        // The receiver is gone when the face was abandoned at the deadline.
+        let _ = tx.send(meshed);
     };
-    let meshed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).map_err(|e| {
-        let msg = e
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_default();
+    match tessellation_pool() {
+        Some(pool) => pool.spawn(job),
+        None => job(),
+    }
+    let waited = rx.recv_timeout(budget.deadline.saturating_duration_since(Instant::now()));
+    let Ok(meshed) = waited else {
+        return Err(budget.over_time(g, &g.place(face.id)));
+    };
+    let meshed = meshed.map_err(|msg| {
         g.error(face.id, format!("tessellation failed ({msg})"))
             .with_hint("repair the face in CAD and export again")
     })?;
@@ -367,7 +407,7 @@ pub(crate) fn tessellate(
         .par_iter()
         .map(|f| {
             budget.check_time(g, &g.place(f.id))?;
-            let m = tessellate_face(g, f, tol)?;
+            let m = tessellate_face(g, f, tol, budget)?;
             if count {
                 let total = budget
                     .triangles
