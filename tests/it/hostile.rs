@@ -1155,3 +1155,26 @@ fn a_step_face_whose_tessellation_does_not_end_stops_at_the_time_budget() {
     );
     assert!(r.err.contains("ADVANCED_FACE"), "{}", r.err);
 }
+
+#[test]
+fn a_step_integer_past_64_bits_is_bad_input_with_its_line_not_a_panic() {
+    // Found by the `step` target: 56 nines inserted before a face's name made the STEP
+    // reader (ruststep) panic parsing the integer ("Failed to parse into integer").
+    let d = tmp();
+    let dm1 = shipped_dm1();
+    let nines = "9".repeat(56);
+    let bad = dm1.replacen(
+        "#356=ADVANCED_FACE('F1'",
+        &format!("#356=ADVANCED_FACE({nines}'F1'"),
+        1,
+    );
+    assert_ne!(bad, dm1);
+    write(d.path(), "dm1.stp", &bad);
+    let r = expect(
+        &["inspect", "dm1.stp"],
+        d.path(),
+        2,
+        "does not fit in a 64-bit integer",
+    );
+    assert!(r.err.contains("dm1.stp: line "), "{}", r.err);
+}

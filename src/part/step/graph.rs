@@ -217,6 +217,51 @@ fn schema_of(file: &Path, text: &str) -> Result<String> {
     }
 }
 
+/// The first run of digits outside strings and comments whose value exceeds `i64::MAX`, as
+/// `(line, digits)`: the STEP reader (ruststep 0.4) parses integers and exponents with
+/// `expect` and panics on them (found by the `step` fuzz target). Digits after `.` (a
+/// real's fraction, read as a float) and after `#` (an entity name, whose overflow the
+/// reader reports) are not integers and are skipped.
+fn integer_overflow(text: &str) -> Option<(usize, &str)> {
+    let b = text.as_bytes();
+    let (mut i, mut line) = (0, 1);
+    while i < b.len() {
+        match b[i] {
+            b'\n' => line += 1,
+            b'\'' => {
+                // A string: up to the closing quote ('' inside is two quotes, read as two
+                // strings back to back, which skips the same text).
+                i += 1;
+                while i < b.len() && b[i] != b'\'' {
+                    line += usize::from(b[i] == b'\n');
+                    i += 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                let end = text[i + 2..].find("*/").map_or(b.len(), |k| i + 2 + k + 2);
+                line += text[i..end].bytes().filter(|&c| c == b'\n').count();
+                i = end;
+                continue;
+            }
+            c if c.is_ascii_digit() => {
+                let start = i;
+                while i < b.len() && b[i].is_ascii_digit() {
+                    i += 1;
+                }
+                let after_point_or_name = start > 0 && matches!(b[start - 1], b'.' | b'#');
+                let digits = &text[start..i];
+                if !after_point_or_name && digits.parse::<i64>().is_err() {
+                    return Some((line, digits));
+                }
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
 impl Graph {
     /// Parses `text` (the contents of `file`) and runs every structural check.
     pub fn parse(file: &Path, text: &str) -> Result<Graph> {
@@ -244,6 +289,19 @@ impl Graph {
             .with_hint("copy or export the file again in full"));
         }
         let schema = schema_of(file, text)?;
+        if let Some((line, digits)) = integer_overflow(text) {
+            let shown = if digits.len() > 30 {
+                format!("{}… ({} digits)", &digits[..24], digits.len())
+            } else {
+                digits.to_string()
+            };
+            return Err(Error::input(
+                file,
+                format!("line {line}"),
+                format!("the number {shown} does not fit in a 64-bit integer"),
+            )
+            .with_hint("the file is corrupt: export it again"));
+        }
         let exchange = match ruststep::parser::parse(text) {
             Ok(ex) => ex,
             Err(e) => return Err(Self::syntax_error(file, text, &e.to_string())),
@@ -417,6 +475,32 @@ mod tests {
         assert_eq!(g.ids("CARTESIAN_POINT"), &[1]);
         let p = g.part(1, "CARTESIAN_POINT").unwrap();
         assert_eq!(as_reals(&p[1]).unwrap(), vec![0.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn an_integer_past_64_bits_is_found_outside_strings_comments_and_fractions() {
+        let big = "99999999999999999999";
+        assert_eq!(
+            integer_overflow(&format!("#1=A(1,\n{big});")),
+            Some((2, big))
+        );
+        assert_eq!(
+            integer_overflow(&format!("#1=A(1.0E{big});")),
+            Some((1, big))
+        );
+        assert_eq!(integer_overflow(&format!("#1=A('{big}');")), None);
+        assert_eq!(
+            integer_overflow(&format!("/* {big} */#1=A(0.{big});")),
+            None
+        );
+        assert_eq!(
+            integer_overflow(&format!("#{big}=A(9223372036854775807);")),
+            None
+        );
+        assert_eq!(
+            integer_overflow("#1=A(9223372036854775808);"),
+            Some((1, "9223372036854775808"))
+        );
     }
 
     #[test]
