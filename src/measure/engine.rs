@@ -1125,25 +1125,23 @@ impl<'a> Engine<'a> {
                     };
                     (cur, keep, drop) = (nx, q, p);
                 }
-                #[cfg(test)]
-                if let Some((h, k)) = found {
-                    if h != g
-                        && self.fnbr[h as usize * d + k] == u32::MAX
-                        && !self.same_ridge(g, j as u32, h, k as u32)
-                    {
-                        probe::MISMATCH.with(|c| c.set(c.get() + 1));
+                // A match joins only the same ridge, as a vertex set.
+                let matched = found.filter(|&(h, k)| {
+                    h != g && self.fnbr[h as usize * d + k] == u32::MAX && {
+                        let same = self.same_ridge(g, j as u32, h, k as u32);
+                        #[cfg(test)]
+                        if !same {
+                            probe::MISMATCH.with(|c| c.set(c.get() + 1));
+                        }
+                        same || walk_unchecked()
                     }
-                }
-                match found {
-                    Some((h, k))
-                        if h != g
-                            && self.fnbr[h as usize * d + k] == u32::MAX
-                            && (walk_unchecked() || self.same_ridge(g, j as u32, h, k as u32)) =>
-                    {
+                });
+                match matched {
+                    Some((h, k)) => {
                         self.fnbr[g as usize * d + j] = h;
                         self.fnbr[h as usize * d + k] = g;
                     }
-                    _ => w.left.push((g, j as u32)),
+                    None => w.left.push((g, j as u32)),
                 }
             }
         }
@@ -1876,8 +1874,10 @@ mod pinch_tests {
     //! that face; a later step's local walk about such a face rotates into the other sheet
     //! and returned a facet whose ridge differs from the one being matched; pairing those
     //! broke the even count of every ridge the hash fallback relies on, and one ridge was
-    //! left without a partner. The fix: a walk's match is accepted only when the two
-    //! ridges are the same vertex set (`same_ridge`, O(d)); every pairing is then between
+    //! left without a partner (the re-pointing of an outside neighbour, which took the
+    //! first slot naming the removed facet, could do the same). The fix: a walk's match
+    //! and a re-pointed slot are accepted only when the two ridges are the same vertex set
+    //! (`same_ridge`, O(d)); every pairing is then between
     //! equal ridges, each (d−3)-face of a horizon lies in an even number of its ridges, and
     //! the hash fallback connects all new facets.
     use super::*;
@@ -1932,8 +1932,8 @@ mod pinch_tests {
             "the old engine's failure is no longer reproduced"
         );
         assert!(wrong > 0);
-        // The engine: every insertion connected, every slot a live facet with the same
-        // ridge pointing back, after every insertion.
+        // The engine: every insertion connected; at the end of every run, every slot a
+        // live facet with the same ridge pointing back.
         probe::UNCHECKED.with(|c| c.set(false));
         probe::CHECK.with(|c| c.set(true));
         let (pinched0, _, _) = counters();

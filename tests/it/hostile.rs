@@ -1093,12 +1093,18 @@ fn a_urdf_declaring_the_reserved_xmlns_prefix_is_bad_input_not_a_panic() {
     assert!(!r.err.contains("panicked"), "{}", r.err);
 }
 
-/// The shipped dm1 STEP part (the STEP target's seed that its findings mutate).
-fn shipped_dm1() -> String {
-    std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/step/dm1-id-214.stp"),
+/// Writes `dm1.stp` into `dir`: the shipped dm1 STEP part (the STEP target's seed that
+/// its findings mutate) with each `(from, to)` replaced once; each must be found.
+fn write_mutated_dm1(dir: &Path, edits: &[(&str, &str)]) {
+    let mut text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/step/dm1-id-214.stp"),
     )
-    .expect("dm1")
+    .expect("dm1");
+    for (from, to) in edits {
+        assert!(text.contains(from), "dm1 has no {from:?}");
+        text = text.replacen(from, to, 1);
+    }
+    write(dir, "dm1.stp", &text);
 }
 
 #[test]
@@ -1108,20 +1114,16 @@ fn a_step_face_the_tessellator_cannot_mesh_is_bad_input_naming_the_face_without_
     // loader catches it per face; the run is bad input naming the face, and the panic's
     // own message is not printed before the error.
     let d = tmp();
-    let dm1 = shipped_dm1();
-    let bad = dm1
-        .replacen(
-            "#1388=CARTESIAN_POINT('E12'",
-            "#1388=CARTESIAN_P_INT('E12'",
-            1,
-        )
-        .replacen(
-            "#1416=CARTESIAN_POINT('F3',(0.295275590551181,-0.393700787401575,",
-            "#1416=CARTESIAN_POINT('F3',(0.295275590551181,-0.393707087401575,",
-            1,
-        );
-    assert_ne!(bad, dm1);
-    write(d.path(), "dm1.stp", &bad);
+    write_mutated_dm1(
+        d.path(),
+        &[
+            ("#1388=CARTESIAN_POINT('E12'", "#1388=CARTESIAN_P_INT('E12'"),
+            (
+                "#1416=CARTESIAN_POINT('F3',(0.295275590551181,-0.393700787401575,",
+                "#1416=CARTESIAN_POINT('F3',(0.295275590551181,-0.393707087401575,",
+            ),
+        ],
+    );
     let r = expect(&["inspect", "dm1.stp"], d.path(), 2, "tessellation failed");
     assert!(
         r.err.contains("dm1.stp: #1414 ADVANCED_FACE (line 1808)"),
@@ -1138,14 +1140,13 @@ fn a_step_face_whose_tessellation_does_not_end_stops_at_the_time_budget() {
     // the loader's time budget was only checked between faces. A face still tessellating at
     // the deadline is now abandoned: bad input naming the face, in the budget's time.
     let d = tmp();
-    let dm1 = shipped_dm1();
-    let bad = dm1.replacen(
-        "#358=CARTESIAN_POINT('F4',(0.196850393700787,",
-        "#358=CARTESIAN_POINT('F4',(006983.1593700787,",
-        1,
+    write_mutated_dm1(
+        d.path(),
+        &[(
+            "#358=CARTESIAN_POINT('F4',(0.196850393700787,",
+            "#358=CARTESIAN_POINT('F4',(006983.1593700787,",
+        )],
     );
-    assert_ne!(bad, dm1);
-    write(d.path(), "dm1.stp", &bad);
     // `run` holds every hostile case to 2 s.
     let r = expect(
         &["inspect", "dm1.stp", "--step-time-limit", "1"],
@@ -1161,15 +1162,14 @@ fn a_step_integer_past_64_bits_is_bad_input_with_its_line_not_a_panic() {
     // Found by the `step` target: 56 nines inserted before a face's name made the STEP
     // reader (ruststep) panic parsing the integer ("Failed to parse into integer").
     let d = tmp();
-    let dm1 = shipped_dm1();
     let nines = "9".repeat(56);
-    let bad = dm1.replacen(
-        "#356=ADVANCED_FACE('F1'",
-        &format!("#356=ADVANCED_FACE({nines}'F1'"),
-        1,
+    write_mutated_dm1(
+        d.path(),
+        &[(
+            "#356=ADVANCED_FACE('F1'",
+            &format!("#356=ADVANCED_FACE({nines}'F1'"),
+        )],
     );
-    assert_ne!(bad, dm1);
-    write(d.path(), "dm1.stp", &bad);
     let r = expect(
         &["inspect", "dm1.stp"],
         d.path(),
