@@ -14,7 +14,7 @@ fn main() -> ExitCode {
     // face; its raw message before that error would only be noise. Others print as usual.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        if !clampwise::part::step::is_caught_tessellation_panic(info.location()) {
+        if !clampwise::part::step::is_caught_tessellation_panic() {
             default_hook(info);
         }
     }));

@@ -10,14 +10,16 @@ use std::sync::Once;
 static HOOK: Once = Once::new();
 
 fuzz_target!(|data: &[u8]| {
-    // libFuzzer's panic hook aborts on every panic, caught or not. A panic inside the
-    // truck tessellator is caught by design (`part::step::mesh::tessellate_face` turns it
-    // into a bad-input error naming the face: the STEP target's first crash, a face whose
-    // boundary truck indexes past its end), so only those pass; any other panic is a crash.
+    // libFuzzer's panic hook aborts on every panic, caught or not. Every face is
+    // tessellated under `catch_unwind` on the loader's tessellation threads, which turns a
+    // panic inside truck into a bad-input error naming the face (the STEP target's first
+    // and fourth crashes: truck's tessellator indexing past a face boundary, and
+    // truck-geometry underflowing a B-spline degree), so only panics there pass; any other
+    // panic is a crash.
     HOOK.call_once(|| {
         let abort = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            if !clampwise::part::step::is_caught_tessellation_panic(info.location()) {
+            if !clampwise::part::step::is_caught_tessellation_panic() {
                 abort(info);
             }
         }));

@@ -42,13 +42,15 @@ pub const RETRY_DIVISOR: f64 = 2.0;
 /// Retries of a body whose mesh is not closed.
 pub const OPEN_RETRIES: usize = 2;
 
-/// True when a panic at `location` is one the STEP loader catches by design: the truck
-/// tessellator indexes past malformed face boundaries (found by the `step` fuzz target),
-/// and each face's tessellation runs under `catch_unwind`, which turns the panic into a
-/// bad-input error naming the face. A panic hook can stay silent on these (the error that
-/// follows says what happened); every other panic is a bug and must print.
-pub fn is_caught_tessellation_panic(location: Option<&std::panic::Location<'_>>) -> bool {
-    location.is_some_and(|l| l.file().contains("truck-meshalgo"))
+/// True when a panic on the current thread is one the STEP loader catches by design: every
+/// face is tessellated under `catch_unwind` (on the tessellation pool's threads, or on the
+/// caller's when the pool could not start), which turns a panic inside truck into a
+/// bad-input error naming the face — the `step` fuzz target found truck's tessellator
+/// indexing past malformed face boundaries and truck-geometry's B-spline code underflowing
+/// a degree on a knot vector too short for it. A panic hook can stay silent on these (the
+/// error that follows says what happened); every other panic is a bug and must print.
+pub fn is_caught_tessellation_panic() -> bool {
+    mesh::inside_caught_tessellation()
 }
 
 /// How STEP files are tessellated.

@@ -1134,6 +1134,27 @@ fn a_step_face_the_tessellator_cannot_mesh_is_bad_input_naming_the_face_without_
 }
 
 #[test]
+fn a_step_b_spline_face_with_too_few_knots_is_bad_input_naming_the_face_without_a_panic_message() {
+    // Found by the `step` target: one knot multiplicity of a B-spline face of the shipped
+    // dm1 part lowered from 2 to 1 leaves a knot vector too short for the surface's degree,
+    // and truck-geometry panics (an underflowing degree in the fuzz build). The panic is
+    // inside the face's caught tessellation like the tessellator's own: bad input naming the
+    // face, the panic's message not printed.
+    let d = tmp();
+    write_mutated_dm1(
+        d.path(),
+        &[(
+            "#1400=B_SPLINE_SURFACE_WITH_KNOTS('F6',1,1,((#1396,#1398),(#1397,\r\n   #1399)),.PLANE_SURF.,.F.,.F.,.U.,(2,2)",
+            "#1400=B_SPLINE_SURFACE_WITH_KNOTS('F6',1,1,((#1396,#1398),(#1397,\r\n   #1399)),.PLANE_SURF.,.F.,.F.,.U.,(1,2)",
+        )],
+    );
+    let r = expect(&["inspect", "dm1.stp"], d.path(), 2, "tessellation failed");
+    assert!(r.err.contains("dm1.stp: #1414 ADVANCED_FACE"), "{}", r.err);
+    assert!(r.err.contains("knot vector"), "{}", r.err);
+    assert!(!r.err.contains("panicked"), "{}", r.err);
+}
+
+#[test]
 fn a_step_face_whose_tessellation_does_not_end_stops_at_the_time_budget() {
     // Found by the `step` target: one coordinate of the shipped dm1 part shuffled to 6983
     // (inches) sent truck's Delaunay refinement of a face into a run of over ten minutes;

@@ -13,6 +13,7 @@
 //!   deadline is abandoned (truck runs on its own threads); the triangle budget is checked
 //!   after every face.
 
+use std::cell::Cell;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{mpsc, OnceLock};
@@ -98,11 +99,31 @@ fn tessellation_pool() -> Option<&'static rayon::ThreadPool> {
     static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
     POOL.get_or_init(|| {
         rayon::ThreadPoolBuilder::new()
-            .thread_name(|i| format!("step-tessellation-{i}"))
+            .thread_name(|i| format!("{POOL_THREAD_PREFIX}{i}"))
             .build()
             .ok()
     })
     .as_ref()
+}
+
+/// Names of the tessellation pool's threads start with this. The pool runs nothing but the
+/// face jobs of [`tessellate_face`], each under `catch_unwind` (a panic in one of truck's own
+/// parallel loops on another of the pool's threads comes back to the job that started it).
+const POOL_THREAD_PREFIX: &str = "step-tessellation-";
+
+thread_local! {
+    /// Set while the current thread runs a face's tessellation under `catch_unwind`.
+    static CATCHING: Cell<bool> = const { Cell::new(false) };
+}
+
+/// True on a thread of the tessellation pool, and on any thread while it tessellates a face
+/// under `catch_unwind` (the pool-less fallback): a panic there becomes the face's
+/// bad-input error.
+pub(crate) fn inside_caught_tessellation() -> bool {
+    CATCHING.with(Cell::get)
+        || std::thread::current()
+            .name()
+            .is_some_and(|n| n.starts_with(POOL_THREAD_PREFIX))
 }
 
 /// A tessellated face: vertices (file units) and triangles.
@@ -235,7 +256,10 @@ fn tessellate_face(g: &Graph, face: &Face, tol: f64, budget: &Budget) -> Result<
             }
             m
         };
-        let meshed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).map_err(|e| {
+        let outer = CATCHING.with(|c| c.replace(true));
+        let meshed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run));
+        CATCHING.with(|c| c.set(outer));
+        let meshed = meshed.map_err(|e| {
             e.downcast_ref::<String>()
                 .cloned()
                 .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
