@@ -1096,15 +1096,23 @@ fn a_urdf_declaring_the_reserved_xmlns_prefix_is_bad_input_not_a_panic() {
 /// Writes `dm1.stp` into `dir`: the shipped dm1 STEP part (the STEP target's seed that
 /// its findings mutate) with each `(from, to)` replaced once; each must be found.
 fn write_mutated_dm1(dir: &Path, edits: &[(&str, &str)]) {
+    write_mutated_step(dir, "dm1-id-214.stp", "dm1.stp", edits);
+}
+
+/// Writes `name` in `dir`: the shipped STEP file `source` (tests/data/step) with each
+/// `(from, to)` edit applied once (each must apply).
+fn write_mutated_step(dir: &Path, source: &str, name: &str, edits: &[(&str, &str)]) {
     let mut text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/step/dm1-id-214.stp"),
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/step")
+            .join(source),
     )
-    .expect("dm1");
+    .expect("shipped STEP file");
     for (from, to) in edits {
-        assert!(text.contains(from), "dm1 has no {from:?}");
+        assert!(text.contains(from), "{source} has no {from:?}");
         text = text.replacen(from, to, 1);
     }
-    write(dir, "dm1.stp", &text);
+    write(dir, name, &text);
 }
 
 #[test]
@@ -1176,6 +1184,32 @@ fn a_step_face_whose_tessellation_does_not_end_stops_at_the_time_budget() {
         "over the time budget",
     );
     assert!(r.err.contains("ADVANCED_FACE"), "{}", r.err);
+}
+
+#[test]
+fn a_step_constant_entity_reference_is_bad_input_with_its_line_not_a_panic() {
+    // Found by the `step` target: a run of D's inserted into a circle's placement reference
+    // of the shipped sg1 part (`#280` became `#DDD…D280`, a constant entity name) made the
+    // STEP reader panic when truck resolved it ("ENTITY is only supported now").
+    let d = tmp();
+    write_mutated_step(
+        d.path(),
+        "sg1-c5-214.stp",
+        "sg1.stp",
+        &[(
+            "#281=CIRCLE('generated circle',#280,30.)",
+            &format!("#281=CIRCLE('generated circle',#{}280,30.)", "D".repeat(40)),
+        )],
+    );
+    let r = expect(
+        &["inspect", "sg1.stp"],
+        d.path(),
+        2,
+        "is a constant or value-instance reference",
+    );
+    assert!(r.err.contains("sg1.stp: line 345"), "{}", r.err);
+    assert!(r.err.contains("characters)"), "{}", r.err);
+    assert!(!r.err.contains("panicked"), "{}", r.err);
 }
 
 #[test]

@@ -217,14 +217,32 @@ fn schema_of(file: &Path, text: &str) -> Result<String> {
     }
 }
 
-/// The first run of digits outside strings and comments whose value exceeds `i64::MAX`, as
-/// `(line, digits)`: the STEP reader (ruststep 0.4) parses integers and exponents with
-/// `expect` and panics on them (found by the `step` fuzz target). Digits after `.` (a
-/// real's fraction, read as a float) and after `#` (an entity name, whose overflow the
+/// What the STEP reader (ruststep 0.4) panics on instead of reporting, found in the text
+/// before it reads it (both by the `step` fuzz target).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ReaderHazard<'a> {
+    /// A run of digits whose value exceeds `i64::MAX` (integers and exponents are parsed
+    /// with `expect`).
+    Overflow(&'a str),
+    /// A reference that is not to an entity instance (`#12`): a constant entity name
+    /// (`#NAME`) or a value instance name (`@12`, `@NAME`). The reader parses them and then
+    /// panics ("ENTITY is only supported now") when a reference resolves to one; no part
+    /// file clampwise reads needs them.
+    NamedReference(&'a str),
+}
+
+/// The first [`ReaderHazard`] outside strings and comments, with its line. Digits after `.`
+/// (a real's fraction, read as a float) and after `#` (an entity name, whose overflow the
 /// reader reports) are not integers and are skipped.
-fn integer_overflow(text: &str) -> Option<(usize, &str)> {
+fn reader_hazard(text: &str) -> Option<(usize, ReaderHazard<'_>)> {
     let b = text.as_bytes();
     let (mut i, mut line) = (0, 1);
+    let name_end = |mut k: usize| {
+        while k < b.len() && (b[k].is_ascii_alphanumeric() || b[k] == b'_') {
+            k += 1;
+        }
+        k
+    };
     while i < b.len() {
         match b[i] {
             b'\n' => line += 1,
@@ -243,6 +261,17 @@ fn integer_overflow(text: &str) -> Option<(usize, &str)> {
                 i = end;
                 continue;
             }
+            b'#' if b
+                .get(i + 1)
+                .is_some_and(|c| c.is_ascii_alphabetic() || *c == b'_') =>
+            {
+                let end = name_end(i + 1);
+                return Some((line, ReaderHazard::NamedReference(&text[i..end])));
+            }
+            b'@' => {
+                let end = name_end(i + 1);
+                return Some((line, ReaderHazard::NamedReference(&text[i..end])));
+            }
             c if c.is_ascii_digit() => {
                 let start = i;
                 while i < b.len() && b[i].is_ascii_digit() {
@@ -251,7 +280,7 @@ fn integer_overflow(text: &str) -> Option<(usize, &str)> {
                 let after_point_or_name = start > 0 && matches!(b[start - 1], b'.' | b'#');
                 let digits = &text[start..i];
                 if !after_point_or_name && digits.parse::<i64>().is_err() {
-                    return Some((line, digits));
+                    return Some((line, ReaderHazard::Overflow(digits)));
                 }
                 continue;
             }
@@ -260,6 +289,16 @@ fn integer_overflow(text: &str) -> Option<(usize, &str)> {
         i += 1;
     }
     None
+}
+
+/// `text` cut to about `n` characters, with its length when cut (for long corrupt runs).
+fn shown(text: &str, n: usize) -> String {
+    if text.chars().count() > n + 6 {
+        let cut: String = text.chars().take(n).collect();
+        format!("{cut}… ({} characters)", text.chars().count())
+    } else {
+        text.to_string()
+    }
 }
 
 impl Graph {
@@ -289,18 +328,30 @@ impl Graph {
             .with_hint("copy or export the file again in full"));
         }
         let schema = schema_of(file, text)?;
-        if let Some((line, digits)) = integer_overflow(text) {
-            let shown = if digits.len() > 30 {
-                format!("{}… ({} digits)", &digits[..24], digits.len())
-            } else {
-                digits.to_string()
-            };
-            return Err(Error::input(
-                file,
-                format!("line {line}"),
-                format!("the number {shown} does not fit in a 64-bit integer"),
-            )
-            .with_hint("the file is corrupt: export it again"));
+        match reader_hazard(text) {
+            Some((line, ReaderHazard::Overflow(digits))) => {
+                return Err(Error::input(
+                    file,
+                    format!("line {line}"),
+                    format!(
+                        "the number {} does not fit in a 64-bit integer",
+                        shown(digits, 24)
+                    ),
+                )
+                .with_hint("the file is corrupt: export it again"))
+            }
+            Some((line, ReaderHazard::NamedReference(name))) => {
+                return Err(Error::input(
+                    file,
+                    format!("line {line}"),
+                    format!(
+                        "`{}` is a constant or value-instance reference; clampwise reads only references to entity instances (#123)",
+                        shown(name, 24)
+                    ),
+                )
+                .with_hint("export the part again from CAD (plain AP203/AP214/AP242 entity instances), or repair the corrupt reference"))
+            }
+            None => {}
         }
         let exchange = match ruststep::parser::parse(text) {
             Ok(ex) => ex,
@@ -480,27 +531,35 @@ mod tests {
     #[test]
     fn an_integer_past_64_bits_is_found_outside_strings_comments_and_fractions() {
         let big = "99999999999999999999";
+        let over = |t: &str| match reader_hazard(t) {
+            Some((line, ReaderHazard::Overflow(d))) => Some((line, d.to_string())),
+            _ => None,
+        };
+        assert_eq!(over(&format!("#1=A(1,\n{big});")), Some((2, big.into())));
+        assert_eq!(over(&format!("#1=A(1.0E{big});")), Some((1, big.into())));
+        assert_eq!(reader_hazard(&format!("#1=A('{big}');")), None);
+        assert_eq!(reader_hazard(&format!("/* {big} */#1=A(0.{big});")), None);
         assert_eq!(
-            integer_overflow(&format!("#1=A(1,\n{big});")),
-            Some((2, big))
-        );
-        assert_eq!(
-            integer_overflow(&format!("#1=A(1.0E{big});")),
-            Some((1, big))
-        );
-        assert_eq!(integer_overflow(&format!("#1=A('{big}');")), None);
-        assert_eq!(
-            integer_overflow(&format!("/* {big} */#1=A(0.{big});")),
+            reader_hazard(&format!("#{big}=A(9223372036854775807);")),
             None
         );
         assert_eq!(
-            integer_overflow(&format!("#{big}=A(9223372036854775807);")),
-            None
+            over("#1=A(9223372036854775808);"),
+            Some((1, "9223372036854775808".into()))
         );
-        assert_eq!(
-            integer_overflow("#1=A(9223372036854775808);"),
-            Some((1, "9223372036854775808"))
-        );
+    }
+
+    #[test]
+    fn a_reference_that_is_not_to_an_entity_instance_is_found_outside_strings_and_comments() {
+        let named = |t| match reader_hazard(t) {
+            Some((line, ReaderHazard::NamedReference(n))) => Some((line, n)),
+            _ => None,
+        };
+        assert_eq!(named("#1=A(#12,\n#DD280,1.);"), Some((2, "#DD280")));
+        assert_eq!(named("#1=A(#12,@7);"), Some((1, "@7")));
+        assert_eq!(named("#1=A(#12,@NAME);"), Some((1, "@NAME")));
+        assert_eq!(named("#1=A(#_X);"), Some((1, "#_X")));
+        assert_eq!(reader_hazard("#1=A('#NAME @7',#12);/* #X @y */"), None);
     }
 
     #[test]
