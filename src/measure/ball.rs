@@ -32,11 +32,13 @@ pub fn largest_scale_points(
 
 /// As [`largest_scale_points`], with an early stop for cover algorithms: the run ends as
 /// soon as the certified lower bound reaches `rho0` (`reached_threshold = true`: the
-/// points are a cover of `rho0·L`), or with the confirmed nearest facet when
-/// `ρ < rho0` (`confirmed = true`, `facet` is a true facet of `conv(points)` with
-/// `offset / h_L(normal) < rho0`: a bad facet, spanned by `facet.support_points`). When
-/// the tolerance stops the run first, `confirmed` is false and the bounds say how far it
-/// got. Not in closure: `closure = false`, `separating` is a direction `a` with
+/// points are a cover of `rho0·L`, and `support` lists points whose hull already is),
+/// or, when `ρ < rho0`, as soon as that is proven: by a supporting halfspace queried
+/// along `best_query` with `h_P(a)/h_L(a) < rho0` (`below_threshold = true`), or by the
+/// confirmed nearest facet met first (`confirmed = true`, `facet` is a true facet of
+/// `conv(points)` with `offset / h_L(normal) < rho0`, spanned by
+/// `facet.support_points`). When the tolerance stops the run first, neither holds and
+/// the bounds say how far it got. Not in closure: `closure = false`, `separating` is a direction `a` with
 /// `a·p ≤ 0` (within tolerance) for every point.
 pub fn largest_scale_points_until(
     points: &[DVector<f64>],

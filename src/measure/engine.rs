@@ -21,7 +21,9 @@
 //!    key is the lower bound. Query `s` with `a·s = h_P(a)`; `h_P(a)/h_L(a)` is an upper
 //!    bound (kept as the minimum over all queries). Stop when `h_P(a) − b ≤ FACET_EPS·s`
 //!    (the facet is *confirmed*: a facet of `P`), or the relative gap reaches the
-//!    tolerance, or `lower ≥ ρ₀` when a threshold is given. Otherwise insert `s`: the
+//!    tolerance, or, when a threshold is given, `lower ≥ ρ₀` (reached) or `upper < ρ₀`
+//!    (proven below it by the best queried halfspace). The points used by the vertices of
+//!    the final surface are the lower bound's certificate (`EngineResult::support`). Otherwise insert `s`: the
 //!    facets it sees (flood fill from the popped facet over neighbours, `a·s − b >
 //!    FACET_EPS·s`) are removed, the horizon ridges are coned to `s`.
 //! 4. *Refine the upper bound* when a cap (iterations, [`MAX_FACETS`]) stopped the run
@@ -599,6 +601,9 @@ pub fn run_collect(
         confirmed: false,
         separating: sep.map(DVector::from_vec),
         reached_threshold: false,
+        below_threshold: false,
+        best_query: None,
+        support: Vec::new(),
     };
     if d == 0 || set.is_empty() || set.scale().is_nan() || set.scale() <= 0.0 {
         let sep = if d > 0 {
@@ -721,6 +726,35 @@ impl<'a> Engine<'a> {
     }
 
     /// Forgets the last queried vertex (it was not inserted).
+    /// The input points used by the vertices of the live facets (`closed`: the surface
+    /// that proves the lower bound), or by every vertex found (a step left the surface
+    /// open); sorted, without duplicates.
+    fn certificate_points(&self, closed: bool) -> Vec<usize> {
+        let mut used = vec![false; self.vertex_count()];
+        if closed {
+            for (i, f) in self.facets.iter().enumerate() {
+                if f.alive {
+                    for &v in &self.fverts[i * self.d..(i + 1) * self.d] {
+                        used[v as usize] = true;
+                    }
+                }
+            }
+        } else {
+            used.iter_mut().for_each(|u| *u = true);
+        }
+        let mut out: Vec<usize> = (0..used.len())
+            .filter(|&v| used[v])
+            .flat_map(|v| {
+                self.labels[self.loff[v]..self.loff[v + 1]]
+                    .iter()
+                    .map(|&i| self.set.original[i as usize])
+            })
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
     fn drop_last(&mut self) {
         self.loff.pop();
         let n = self.vertex_count();
@@ -1391,7 +1425,11 @@ impl<'a> Engine<'a> {
         let mut upper = f64::INFINITY;
         let mut best_dir: Vec<f64> = Vec::new();
         let mut reached = false;
+        let mut below = false;
         let mut confirmed = false;
+        // False when a step left the surface open: the live facets are then not the
+        // certificate, and every vertex found stands in for it.
+        let mut closed = true;
         let mut last: Option<(u32, f64)> = None;
         while let Some(HeapItem(key, f)) = self.heap.pop() {
             if !self.facets[f as usize].alive {
@@ -1419,6 +1457,14 @@ impl<'a> Engine<'a> {
                 last = Some((f, h));
                 break;
             }
+            if threshold.is_some_and(|t| upper < t) {
+                // Proven below ρ₀ by the supporting halfspace along `best_dir`.
+                below = true;
+                self.drop_last();
+                self.heap.push(HeapItem(key, f));
+                last = Some((f, f64::NAN));
+                break;
+            }
             let gap_ok = upper - lower <= tol.rel_gap * upper;
             if gap_ok || self.queries >= tol.max_iterations || self.facets.len() >= MAX_FACETS {
                 self.drop_last();
@@ -1435,6 +1481,7 @@ impl<'a> Engine<'a> {
                 // it (`lower` is the key of `f`, a facet of the closed surface that was;
                 // its data stays stored though the step removed it).
                 upper = self.refine_at_stop(&best_dir, f, upper);
+                closed = false;
                 last = Some((f, f64::NAN));
                 break;
             }
@@ -1448,6 +1495,9 @@ impl<'a> Engine<'a> {
                 confirmed: false,
                 separating: None,
                 reached_threshold: false,
+                below_threshold: false,
+                best_query: None,
+                support: Vec::new(),
             };
             return (r, Vec::new());
         };
@@ -1502,6 +1552,9 @@ impl<'a> Engine<'a> {
             confirmed,
             separating: None,
             reached_threshold: reached,
+            below_threshold: below && !reached,
+            best_query: (!best_dir.is_empty()).then(|| DVector::from_vec(best_dir)),
+            support: self.certificate_points(closed),
         };
         (r, near)
     }
@@ -1742,6 +1795,100 @@ mod tests {
             None,
         );
         assert!((r.bounds.value - 1.0).abs() < 1e-12);
+    }
+
+    /// Random points around the origin in ℝ^d (a set in closure for n ≫ d).
+    fn cloud(n: usize, d: usize, seed: u64) -> Vec<DVector<f64>> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| {
+                let p = DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0));
+                p.normalize() * rng.random_range(0.3..1.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_threshold_above_the_value_stops_on_a_supporting_halfspace_below_it() {
+        let targets = [
+            Target::Ball,
+            Target::BallPerBody { block: 3 },
+            Target::Polytope(cloud(8, 6, 99)),
+        ];
+        let mut stopped_early = 0;
+        for (k, target) in targets.iter().enumerate() {
+            for seed in 0..20 {
+                let pts = cloud(60, 6, seed);
+                let set = SupportSet::hull(&pts);
+                let exact = run(&set, target, &Tolerance::default(), None);
+                assert!(exact.closure && exact.bounds.exact);
+                let rho = exact.bounds.value;
+                let t = rho * 1.05;
+                let r = run(&set, target, &Tolerance::default(), Some(t));
+                assert!(!r.reached_threshold);
+                // Certified on both sides, whichever way the run ended.
+                assert!(r.bounds.lower <= rho * (1.0 + 1e-9), "{k}/{seed}");
+                assert!(r.bounds.upper >= rho * (1.0 - 1e-9), "{k}/{seed}");
+                assert!(r.bounds.upper < t, "{k}/{seed}: the run proves ρ < ρ₀");
+                assert!(r.below_threshold || r.confirmed, "{k}/{seed}");
+                if r.below_threshold {
+                    stopped_early += 1;
+                    assert!(r.bounds.iterations <= exact.bounds.iterations);
+                    // The halfspace along the best query holds P and cuts t·L.
+                    let a = r.best_query.as_ref().expect("a queried direction");
+                    let h_p = pts.iter().map(|p| p.dot(a)).fold(0.0, f64::max);
+                    let h_l = TargetFn::new(target, 6).h(a.as_slice());
+                    assert!(h_p / h_l < t, "{k}/{seed}: {} vs {t}", h_p / h_l);
+                    assert!((h_p / h_l - r.bounds.upper).abs() <= 1e-12 * t);
+                }
+                // A threshold below the value is reached with a lower bound at it.
+                let r = run(&set, target, &Tolerance::default(), Some(rho * 0.95));
+                assert!(r.reached_threshold && !r.below_threshold);
+                assert!(r.bounds.lower >= rho * 0.95);
+            }
+        }
+        // The others met a confirmed facet first (20 of the 60 stopped early here).
+        assert!(
+            stopped_early >= 10,
+            "{stopped_early} of 60 runs stopped below ρ₀"
+        );
+    }
+
+    #[test]
+    fn the_certificate_points_alone_hold_the_lower_bound() {
+        for seed in 0..30 {
+            let d = [3, 6, 8][seed as usize % 3];
+            let pts = cloud(80, d, 100 + seed);
+            for rel_gap in [1e-12, 1e-2] {
+                for threshold in [None, Some(0.1)] {
+                    let r = run(
+                        &SupportSet::hull(&pts),
+                        &Target::Ball,
+                        &Tolerance::with_rel_gap(rel_gap),
+                        threshold,
+                    );
+                    assert!(r.closure);
+                    assert!(!r.support.is_empty() && r.support.len() < pts.len());
+                    assert!(r.support.windows(2).all(|w| w[0] < w[1]));
+                    let sub: Vec<DVector<f64>> =
+                        r.support.iter().map(|&i| pts[i].clone()).collect();
+                    let again = run(
+                        &SupportSet::hull(&sub),
+                        &Target::Ball,
+                        &Tolerance::default(),
+                        None,
+                    );
+                    assert!(
+                        again.bounds.value >= r.bounds.lower * (1.0 - 1e-9),
+                        "seed {seed}: the {} points hold {} < {}",
+                        sub.len(),
+                        again.bounds.value,
+                        r.bounds.lower
+                    );
+                }
+            }
+        }
     }
 }
 

@@ -220,6 +220,18 @@ pub struct EngineResult {
     /// True when the run stopped early because `lower ≥ ρ₀` (see
     /// [`largest_scale_points_until`]).
     pub reached_threshold: bool,
+    /// True when the run stopped early because `upper < ρ₀`: the value is proven below
+    /// the threshold by the supporting halfspace along [`EngineResult::best_query`].
+    pub below_threshold: bool,
+    /// The queried unit direction `a` with the smallest `h_P(a)/h_L(a)`: the halfspace
+    /// `{x : a·x ≤ h_P(a)}` holds `P`, and its ratio is `bounds.upper` unless a cap's
+    /// refinement lowered that further. `None` when no direction was queried.
+    pub best_query: Option<DVector<f64>>,
+    /// The lower bound's certificate: the input points (indexed as
+    /// [`EngineFacet::support_points`]) used by the vertices of the surface that proves
+    /// `bounds.lower`, sorted. The hull of these points with the origin holds
+    /// `lower·L`. Empty when not in closure.
+    pub support: Vec<usize>,
 }
 
 /// Which measure to compute.

@@ -534,7 +534,20 @@ fn early_stop_reports_cover_or_confirmed_bad_facet() {
     assert!(hi.reached_threshold && hi.bounds.lower >= rho * 0.5);
     assert!(hi.bounds.iterations <= exact.bounds.iterations);
     let lo = largest_scale_points_until(&pts, &Target::Ball, &Tolerance::default(), rho * 1.5);
-    assert!(!lo.reached_threshold && lo.confirmed);
+    assert!(!lo.reached_threshold && lo.bounds.upper < rho * 1.5);
+    assert!(lo.bounds.lower <= rho * (1.0 + 1e-9) && lo.bounds.upper >= rho * (1.0 - 1e-9));
+    if lo.below_threshold {
+        // Proven below ρ₀ by a supporting halfspace: no point beyond it, ρ₀·L crosses it.
+        assert!(lo.bounds.iterations <= exact.bounds.iterations);
+        let a = lo.best_query.unwrap();
+        let h = pts
+            .iter()
+            .map(|p| a.dot(p))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(h / a.norm() < rho * 1.5);
+        return;
+    }
+    assert!(lo.confirmed);
     let f = lo.facet.unwrap();
     assert!(f.offset < rho * 1.5 && f.support_points.len() >= 6);
     // A true facet: no point beyond it, its support points on it.

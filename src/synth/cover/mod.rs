@@ -282,7 +282,7 @@ impl CoverOptions {
 pub fn make_oracle(gauge: &Gauge, kind: OracleKind) -> Result<Box<dyn BadFacetOracle>, CoverError> {
     Ok(match (kind, gauge) {
         (OracleKind::Expanding, g) => Box::new(ExpandingOracle::new(g.clone())),
-        (OracleKind::Engine, g) => Box::new(EngineOracle { gauge: g.clone() }),
+        (OracleKind::Engine, g) => Box::new(EngineOracle::new(g.clone())),
         (OracleKind::LpRay, Gauge::Polytope(vs)) => Box::new(LpRayOracle {
             vertices: vs.clone(),
         }),

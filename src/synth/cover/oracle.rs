@@ -749,15 +749,30 @@ impl BadFacetOracle for LpRayOracle {
     }
 }
 
-/// FIND BAD FACET through the measures module's engine
-/// ([`crate::measure::largest_scale_points_until`]): the early stop at `ρ₀` or the
-/// confirmed nearest facet of `conv({0} ∪ R)`; when `R` is not in closure, the engine's
-/// separating direction `a` (`a·p ≤ 0` on `R`) is the hyperplane returned. The engine does
-/// not report its certificate polytope, so `support` is all of `R`.
+/// FIND BAD FACET through the measures module's engine ([`crate::measure::engine::run`]):
+/// the early stop at `ρ₀` (a cover, with the engine's certificate as support), the
+/// early stop below `ρ₀` (a supporting halfspace `a·x ≤ h_R(a)` with `h_R(a)/h_L(a) < ρ₀`:
+/// valid for Lemma 4.2.2), or the nearest facet of `conv({0} ∪ R)` the run ended on
+/// (confirmed in exact mode; with a relative gap, a facet of the inner polytope whose key
+/// is the certified lower bound). When `R` is not in closure, the engine's separating
+/// direction `a` (`a·p ≤ 0` on `R`) is the hyperplane returned.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineOracle {
     /// The target `L`.
     pub gauge: Gauge,
+    /// The engine's stopping rule: exact by default; a relative gap trades the exactness of
+    /// answers without a threshold for time (their lower bounds stay certified).
+    pub tolerance: crate::measure::Tolerance,
+}
+
+impl EngineOracle {
+    /// The exact oracle for `gauge`.
+    pub fn new(gauge: Gauge) -> Self {
+        EngineOracle {
+            gauge,
+            tolerance: crate::measure::Tolerance::default(),
+        }
+    }
 }
 
 impl Gauge {
@@ -774,25 +789,21 @@ impl Gauge {
 
 impl BadFacetOracle for EngineOracle {
     fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
-        use crate::measure::{engine, engine::SupportSet, Tolerance};
+        use crate::measure::{engine, engine::SupportSet};
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-        let all: Vec<usize> = (0..points.len()).collect();
-        let res = engine::run(
-            &SupportSet::hull(&owned),
-            &self.gauge.to_target(),
-            &Tolerance::default(),
-            threshold,
-        );
+        let set = SupportSet::hull(&owned);
+        let res = engine::run(&set, &self.gauge.to_target(), &self.tolerance, threshold);
         if res.reached_threshold {
             return OracleAnswer::Covered {
                 lower: res.bounds.lower,
-                support: all,
+                support: res.support,
             };
         }
         if !res.closure && matches!(self.gauge, Gauge::Polytope(_)) {
             // A load can be resisted without closure: the expanding oracle handles it.
             return ExpandingOracle::new(self.gauge.clone()).find_bad_facet(points, threshold);
         }
+        let all: Vec<usize> = (0..points.len()).collect();
         if !res.closure {
             let normal = res.separating.unwrap_or_else(|| {
                 DVector::from_element(points.first().map_or(0, |p| p.len()), 0.0)
@@ -809,6 +820,21 @@ impl BadFacetOracle for EngineOracle {
                 support: all,
             };
         }
+        if let (false, Some(a)) = (res.confirmed, &res.best_query) {
+            // Stopped below ρ₀, on the gap or on a cap: the best supporting halfspace
+            // queried is the hyperplane of `conv R` (no point of `R` beyond it).
+            let offset = set.support_value(a.as_slice());
+            return OracleAnswer::Bad {
+                facet: BadFacet {
+                    key: self.gauge.key(a, offset),
+                    normal: a.clone(),
+                    offset,
+                    confirmed: false,
+                    lower: res.bounds.lower,
+                },
+                support: res.support,
+            };
+        }
         match res.facet {
             Some(f) => OracleAnswer::Bad {
                 facet: BadFacet {
@@ -822,7 +848,7 @@ impl BadFacetOracle for EngineOracle {
                     confirmed: res.confirmed,
                     lower: res.bounds.lower,
                 },
-                support: all,
+                support: res.support,
             },
             None => OracleAnswer::Covered {
                 lower: res.bounds.lower,
@@ -932,6 +958,43 @@ mod tests {
                 }
             }
             other => panic!("expected a bad facet, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn engine_oracle_answers_carry_their_certificates() {
+        // ℝ³ and ℝ⁶ against the full hull: a cover's support holds the threshold, a bad
+        // answer's hyperplane supports conv R and cuts the threshold, and without a
+        // threshold the exact value is the hull's nearest facet.
+        for (d, n, seed) in [(3, 40, 21), (6, 60, 22), (6, 120, 23)] {
+            let pts = random_points(n, d, seed);
+            let refs: Vec<&DVector<f64>> = pts.iter().collect();
+            let hull = ConvexHull::new(&pts).unwrap();
+            let rho = hull
+                .facets
+                .iter()
+                .map(|f| f.offset)
+                .fold(f64::INFINITY, f64::min);
+            let o = EngineOracle::new(Gauge::Ball);
+            assert!((o.quality(&refs) - rho).abs() < 1e-9 * rho.max(1.0));
+            match o.find_bad_facet(&refs, Some(0.9 * rho)) {
+                OracleAnswer::Covered { lower, support } => {
+                    assert!(lower >= 0.9 * rho && support.len() < n);
+                    let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
+                    assert!(ExpandingOracle::new(Gauge::Ball).quality(&sub) >= 0.9 * rho);
+                }
+                other => panic!("expected a cover, got {other:?}"),
+            }
+            match o.find_bad_facet(&refs, Some(1.1 * rho)) {
+                OracleAnswer::Bad { facet, .. } => {
+                    assert!(facet.key < 1.1 * rho && facet.lower <= rho * (1.0 + 1e-9));
+                    assert!((facet.normal.norm() - 1.0).abs() < 1e-9);
+                    for p in &pts {
+                        assert!(facet.normal.dot(p) <= facet.offset + 1e-12);
+                    }
+                }
+                other => panic!("expected a bad facet, got {other:?}"),
+            }
         }
     }
 
@@ -1077,13 +1140,13 @@ mod timing {
             let q1 = ExpandingOracle::new(Gauge::Ball).quality(&p);
             let t1 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let q2 = EngineOracle { gauge: Gauge::Ball }.quality(&p);
+            let q2 = EngineOracle::new(Gauge::Ball).quality(&p);
             let t2 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
             let a3 = ExpandingOracle::new(Gauge::Ball).find_bad_facet(&p, Some(0.5 * q1));
             let t3 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let a4 = EngineOracle { gauge: Gauge::Ball }.find_bad_facet(&p, Some(0.5 * q1));
+            let a4 = EngineOracle::new(Gauge::Ball).find_bad_facet(&p, Some(0.5 * q1));
             let t4 = t.elapsed().as_secs_f64();
             eprintln!("n={n}: exact expanding {q1:.5} {t1:.3}s engine {q2:.5} {t2:.3}s; threshold expanding {:.4} {t3:.3}s engine {:.4} {t4:.3}s", a3.quality(), a4.quality());
         }
