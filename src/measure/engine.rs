@@ -14,8 +14,8 @@
 //!    the points found so far give `d + 1` affinely independent points of `P`. If in some
 //!    direction `u` both `h_P(u)` and `h_P(−u)` stay on that hull, `P` is flat: no closure.
 //! 2. *Enclose the origin*: while some facet of `Q` (the hull of the points found) has
-//!    offset `b ≤ CLOSURE_EPS·s`, query the support point in its normal direction `a`; if
-//!    `h_P(a) ≤ 2·CLOSURE_EPS·s`, the origin is not in the interior of `P` and `a` is the
+//!    offset `b ≤ INTERIOR_MARGIN·s`, query the support point in its normal direction `a`; if
+//!    `h_P(a) ≤ 2·INTERIOR_MARGIN·s`, the origin is not in the interior of `P` and `a` is the
 //!    separating direction; otherwise insert the point (beneath–beyond).
 //! 3. *Expand*: pop the facet `(a, b)` with the smallest key `b / h_L(a)` from a heap; this
 //!    key is the lower bound. Query `s` with `a·s = h_P(a)`; `h_P(a)/h_L(a)` is an upper
@@ -61,7 +61,8 @@
 //! ## Tolerance policy
 //! All tolerances are relative to the scale `s = Σ_j max_{w ∈ G_j} |w|` (an upper bound on
 //! `|h_P(u)|` for unit `u`): [`FACET_EPS`] (on a facet / sees a facet), [`AFFINE_EPS`]
-//! (independence in the initial simplex), [`CLOSURE_EPS`] (the origin is interior).
+//! (independence in the initial simplex), [`INTERIOR_MARGIN`] (the origin is interior); all
+//! in [`crate::wrench::tolerance`], which says why they differ from the closure LP's.
 //! Coplanar support points (the force rays of one friction cone) are handled by the
 //! facet test: a point within `FACET_EPS·s` of a facet's hyperplane is on it and is not
 //! inserted, so coplanar points give several simplicial facets on one hyperplane, each of
@@ -75,21 +76,10 @@ use nalgebra::DVector;
 use super::{Bounds, EngineFacet, EngineResult, ForceModel, MeasureError, Target, Tolerance};
 use crate::wrench::WrenchSystem;
 
-/// A point is on (does not see) a facet when `a·s − b ≤ FACET_EPS · scale`.
-pub const FACET_EPS: f64 = 1e-12;
-/// A new initial-simplex point must leave the affine hull by more than
-/// `AFFINE_EPS · scale`.
-pub const AFFINE_EPS: f64 = 1e-10;
-/// The origin is interior only when every facet offset exceeds `CLOSURE_EPS · scale`
-/// (and `h_P(a) > 2·CLOSURE_EPS·scale` in every direction queried).
-pub const CLOSURE_EPS: f64 = 1e-10;
+pub use crate::wrench::tolerance::{AFFINE_EPS, FACET_EPS, INTERIOR_MARGIN, NORMAL_EPS};
 /// Cap on the number of facets the engine may create (memory guard for ℝ^{6k}); when
 /// reached the bounds found so far are returned with `exact = false`.
 pub const MAX_FACETS: usize = 400_000;
-/// A facet normal obtained from its two parents' normals (the fast path of facet
-/// creation) is kept when `max a·v − min a·v` over the facet's vertices is at most
-/// `NORMAL_EPS · scale`; otherwise it is recomputed by orthogonalization.
-pub const NORMAL_EPS: f64 = 1e-14;
 /// Longest rotation about a (d−3)-face when connecting new facets (a guard; the cycle of
 /// facets about a face is short, and a ridge left open is matched by hashing).
 const WALK_CAP: usize = 1 << 16;
@@ -1239,7 +1229,7 @@ impl<'a> Engine<'a> {
     /// Phase 2: grow Q until the origin is strictly inside. Returns `Some(separating)`
     /// when it is not in the interior of P.
     fn enclose_origin(&mut self, max_iter: usize) -> Option<Option<Vec<f64>>> {
-        let ceps = CLOSURE_EPS * self.scale;
+        let ceps = INTERIOR_MARGIN * self.scale;
         self.heap.clear();
         for (i, f) in self.facets.iter().enumerate() {
             if f.alive {

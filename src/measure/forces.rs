@@ -44,12 +44,8 @@ use crate::error::{Error, Result};
 use crate::wrench::closure::lp::{Lp, LpStatus};
 use crate::wrench::WrenchSystem;
 
-/// A coefficient below `FORCE_EPS · max_ij f_ij` is set to zero before the reduction, and
-/// singular values below `FORCE_EPS · σ_max` count as zero in it.
-pub const FORCE_EPS: f64 = 1e-9;
-
-/// Relative tolerance on `α* ≤ 1` (LP accuracy): `α* ≤ 1 + FEASIBLE_EPS` is feasible.
-pub const FEASIBLE_EPS: f64 = 1e-7;
+use crate::wrench::tolerance::RANK_TOL;
+pub use crate::wrench::tolerance::{FEASIBLE_EPS, FORCE_EPS};
 
 /// Finger forces that resist an external wrench.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -323,7 +319,7 @@ fn null_vector(points: &[DVector<f64>], support: &[usize]) -> Option<DVector<f64
             (0, f64::INFINITY),
             |acc, (i, &x)| if x < acc.1 { (i, x) } else { acc },
         );
-    if s > d || smin <= FORCE_EPS * smax {
+    if s > d || smin <= RANK_TOL * smax {
         Some(vt.row(imin).transpose().into_owned())
     } else {
         None
@@ -344,7 +340,7 @@ fn refine(points: &[DVector<f64>], lambda: &mut [f64], target: &DVector<f64>) {
         m.column_mut(k).copy_from(&points[i]);
     }
     let svd = m.svd(true, true);
-    let Ok(x) = svd.solve(target, FORCE_EPS * svd.singular_values.amax()) else {
+    let Ok(x) = svd.solve(target, RANK_TOL * svd.singular_values.amax()) else {
         return;
     };
     let old: f64 = support.iter().map(|&i| lambda[i]).sum();

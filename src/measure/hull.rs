@@ -35,9 +35,7 @@ use std::collections::HashMap;
 
 use nalgebra::DVector;
 
-/// Relative tolerance of the hull: distances below `HULL_EPS · scale` count as zero, where
-/// `scale` is the largest norm of an input point (see the module docs).
-pub const HULL_EPS: f64 = 1e-10;
+pub use crate::wrench::tolerance::HULL_EPS;
 
 /// One facet of a convex hull: the set `{x : normal·x = offset}` ∩ hull.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,9 +9,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-/// Relative singular-value threshold for the rank of the bisense wrenches: singular values
-/// below `BISENSE_EPS · σ_max` are treated as zero.
-pub const BISENSE_EPS: f64 = 1e-9;
+use super::tolerance::RANK_TOL;
 
 /// The projection of unisense wrenches onto `L^⊥`.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,7 +50,7 @@ pub fn complement_basis(vectors: &[DVector<f64>], dim: usize) -> DMatrix<f64> {
     };
     let smax = svd.singular_values.amax();
     let span: Vec<DVector<f64>> = (0..svd.singular_values.len())
-        .filter(|&i| svd.singular_values[i] > BISENSE_EPS * smax)
+        .filter(|&i| svd.singular_values[i] > RANK_TOL * smax)
         .map(|i| u.column(i).into_owned())
         .collect();
     // Complete the span to a basis of ℝ^dim by Gram–Schmidt over the coordinate axes,

@@ -24,7 +24,7 @@
 //! with `s > 0` has the origin in its interior, and `0 ∈ int P ⇔ 0 ∈ int conv{w_i}`).
 //! The margin lies between the residual radius `r` of the ball measure and `√d·r`; it is
 //! not invariant under rotations of the coordinate axes (use `clampwise measure` for the
-//! ball). "Positive" means above `tolerance · max_i |w_i|` ([`CLOSURE_EPS`]).
+//! ball). "Positive" means above `tolerance · max_i |w_i|` ([`LP_CLOSURE_MARGIN`]).
 //!
 //! Equilibrium is the LP `min Σ|r_j|` over `Σ λ_i w_i + r = 0`, `Σ λ_i = 1`, `λ ≥ 0`: the ℓ¹
 //! distance from the origin to `conv{w_i}`, zero (up to the tolerance) in equilibrium.
@@ -57,10 +57,7 @@ use serde::Serialize;
 use super::{BodyFrame, Space, WrenchSystem};
 use crate::error::{Error, Result};
 
-/// Default relative tolerance of the closure test: a margin (or equilibrium distance)
-/// below `CLOSURE_EPS · max_i |w_i|` counts as zero. The interior-point LP solver is
-/// accurate to about 1e-9, so this leaves a safety factor of 100.
-pub const CLOSURE_EPS: f64 = 1e-7;
+pub use super::tolerance::LP_CLOSURE_MARGIN;
 
 /// A twist component below `TWIST_EPS` (the twist normalized to `|t|_∞ = 1`) counts as
 /// zero when deciding which bodies move.
@@ -69,7 +66,7 @@ pub const TWIST_EPS: f64 = 1e-6;
 /// Settings of the closure test.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosureOptions {
-    /// Relative tolerance (see [`CLOSURE_EPS`]).
+    /// Relative tolerance (see [`LP_CLOSURE_MARGIN`]).
     pub tolerance: f64,
     /// Compute the twist and the moving bodies when not in closure (up to `2d` more LPs).
     pub diagnose: bool,
@@ -78,7 +75,7 @@ pub struct ClosureOptions {
 impl Default for ClosureOptions {
     fn default() -> Self {
         ClosureOptions {
-            tolerance: CLOSURE_EPS,
+            tolerance: LP_CLOSURE_MARGIN,
             diagnose: true,
         }
     }

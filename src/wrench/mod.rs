@@ -35,6 +35,7 @@
 pub mod bisense;
 pub mod closure;
 pub mod grasp;
+pub mod tolerance;
 
 use crate::limits::{MAX_CONE_POINTS, MAX_LEVER_RATIO};
 use nalgebra::{DVector, Point3, Vector3};

@@ -26,20 +26,7 @@ use std::collections::{BinaryHeap, HashMap};
 
 use nalgebra::DVector;
 
-/// A support query `h_R(a) − b` at most `CONFIRM_TOL · (1 + |b|)` confirms a facet of `Q`
-/// as a facet of `conv R` (no point of `R` lies beyond it).
-pub const CONFIRM_TOL: f64 = 1e-9;
-
-/// A point lies beyond a hyperplane `a·x = b` (|a| = 1) when `a·p > b + SEE_TOL·(1+|b|)`.
-/// Used both inside the expanding polytope and for `U_F` ("points of U seeing F").
-pub const SEE_TOL: f64 = 1e-9;
-
-/// Affine rank tolerance: a point closer than `RANK_TOL · scale` to the affine span of the
-/// chosen points does not extend it (degenerate, lower-dimensional `R`).
-pub const RANK_TOL: f64 = 1e-9;
-
-/// Support values `h_L(a)` at most this are treated as 0 (the facet does not constrain `L`).
-pub const GAUGE_ZERO: f64 = 1e-12;
+pub use crate::wrench::tolerance::{CONFIRM_TOL, GAUGE_ZERO, RANK_TOL, SEE_TOL};
 
 /// The convex set `L` to be covered, by its support function.
 #[derive(Debug, Clone, PartialEq)]
