@@ -13,10 +13,6 @@
 //! by the same invertible linear map `M` (a shear, a scaling of the torque block), and
 //! `λ·M·L ⊆ M·P ⇔ λ·L ⊆ P`: the nasty measure does not depend on either.
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
-};
 use nalgebra::{DVector, Point3, Vector3};
 
 use super::engine::SupportSet;
@@ -191,102 +187,17 @@ fn ray_lp(set: &SupportSet, q: &DVector<f64>) -> Result<f64, MeasureError> {
     ray_shot(set, q).map(|r| r.lambda)
 }
 
-/// The solution of one ray-shooting LP ([`ray_shot`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RayShot {
-    /// `λ(q)` as the solver returned it (not certified: see `forces` and `dual`).
-    pub lambda: f64,
-    /// The finger forces `f_i ≥ 0`, one per point of the set in [`SupportSet::group_points`]
-    /// order (solver values: a caller needing a point of `P` exactly clips and rescales).
-    pub forces: Vec<f64>,
-    /// The dual of the equality rows: up to sign the normal of the face of `P` the ray
-    /// leaves through.
-    pub dual: Vec<f64>,
-}
+pub use crate::wrench::closure::RayShot;
 
-/// The ray-shooting LP `max{λ : λ·q ∈ P}` with its primal forces and dual (see [`ray_lp`]).
+/// The ray-shooting LP `max{λ : λ·q ∈ P}` with its primal forces and dual (see [`ray_lp`]):
+/// the one LP of [`crate::wrench::closure::ray_shot`] on the set's groups.
 pub fn ray_shot(set: &SupportSet, q: &DVector<f64>) -> Result<RayShot, MeasureError> {
-    let d = set.dim();
-    let n = set.len();
     let groups = set.group_points();
-    let nv = n + 1;
-    let (mut ri, mut ci, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-    let mut b = Vec::new();
-    // Equalities (zero cone): rows 0..d.
-    for r in 0..d {
-        if q[r] != 0.0 {
-            ri.push(r);
-            ci.push(0);
-            vals.push(q[r]);
-        }
-        b.push(0.0);
-    }
-    let mut col = 1;
-    for g in &groups {
-        for w in g {
-            for r in 0..d {
-                if w[r] != 0.0 {
-                    ri.push(r);
-                    ci.push(col);
-                    vals.push(-w[r]);
-                }
-            }
-            col += 1;
-        }
-    }
-    // Inequalities (nonnegative cone): group sums, then −x ≤ 0.
-    let mut row = d;
-    col = 1;
-    for g in &groups {
-        for _ in g {
-            ri.push(row);
-            ci.push(col);
-            vals.push(1.0);
-            col += 1;
-        }
-        b.push(1.0);
-        row += 1;
-    }
-    for j in 0..nv {
-        ri.push(row);
-        ci.push(j);
-        vals.push(-1.0);
-        b.push(0.0);
-        row += 1;
-    }
-    let m = row;
-    let a = CscMatrix::new_from_triplets(m, nv, ri, ci, vals);
-    let p = CscMatrix::<f64>::zeros((nv, nv));
-    let mut c = vec![0.0; nv];
-    c[0] = -1.0;
-    let cones = [ZeroConeT(d), NonnegativeConeT(m - d)];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
-        .build()
-        .map_err(|e| MeasureError::Solver {
-            routine: "ray-shooting LP",
-            message: format!("{e:?}"),
-        })?;
-    let mut solver =
-        DefaultSolver::new(&p, &c, &a, &b, &cones, settings).map_err(|e| MeasureError::Solver {
-            routine: "ray-shooting LP",
-            message: format!("{e:?}"),
-        })?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(RayShot {
-            lambda: solver.solution.x[0].max(0.0),
-            forces: solver.solution.x[1..].to_vec(),
-            dual: solver.solution.z[..d].to_vec(),
-        }),
-        s => Err(MeasureError::Solver {
-            routine: "ray-shooting LP",
-            message: format!("status {s:?}"),
-        }),
-    }
+    let refs: Vec<&[DVector<f64>]> = groups.iter().map(|g| g.as_slice()).collect();
+    crate::wrench::closure::ray_shot(&refs, q).map_err(|e| MeasureError::Solver {
+        routine: "ray-shooting LP",
+        message: e.to_string(),
+    })
 }
 
 #[cfg(test)]

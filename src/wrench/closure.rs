@@ -335,28 +335,61 @@ fn ray_shoot_axis(ws: &[DVector<f64>], dim: usize, k: usize, sigma: f64) -> Resu
     ray_shoot(ws, &dir)
 }
 
-/// Ray shooting: the largest `s ≥ 0` with `s·dir ∈ conv({0} ∪ ws)` (LP).
+/// Ray shooting: the largest `s ≥ 0` with `s·dir ∈ conv({0} ∪ ws)` ([`ray_shot`] on one
+/// group).
 pub fn ray_shoot(ws: &[DVector<f64>], dir: &DVector<f64>) -> Result<f64> {
-    let n = ws.len();
-    let dim = dir.len();
+    ray_shot(&[ws], dir).map(|r| r.lambda)
+}
+
+/// The solution of one ray-shooting LP ([`ray_shot`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RayShot {
+    /// `λ(q)` as the solver returned it (not certified: see `forces` and `dual`).
+    pub lambda: f64,
+    /// The forces `f_i ≥ 0`, one per point, the groups' points in order (solver values: a
+    /// caller needing a point of `P` exactly clips and rescales).
+    pub forces: Vec<f64>,
+    /// The dual of the equality rows: up to sign the normal of the face of `P` the ray
+    /// leaves through.
+    pub dual: Vec<f64>,
+}
+
+/// The one ray-shooting LP: `max{λ : λ·q ∈ P}` for `P = ⊕_j conv({0} ∪ G_j)` (one group
+/// is a plain hull with the origin), with its primal forces and dual. The LP in
+/// `x = [λ, f_1..f_n]`: minimize `−λ` s.t. `λ q − Σ f_i w_i = 0`, `Σ_{i∈G_j} f_i ≤ 1` per
+/// group, `f ≥ 0`, `λ ≥ 0` — always feasible (`λ = 0`); a solver that does not reach an
+/// optimum is an [`Error::Numeric`] (never a silent value).
+pub fn ray_shot(groups: &[&[DVector<f64>]], q: &DVector<f64>) -> Result<RayShot> {
+    let d = q.len();
+    let n: usize = groups.iter().map(|g| g.len()).sum();
     let mut p = lp::Lp::new(n + 1);
-    p.cost[n] = -1.0;
-    for j in 0..dim {
-        let mut row: Vec<(usize, f64)> = (0..n)
-            .filter(|&i| ws[i][j] != 0.0)
-            .map(|i| (i, ws[i][j]))
-            .collect();
-        if dir[j] != 0.0 {
-            row.push((n, -dir[j]));
+    p.cost[0] = -1.0;
+    for r in 0..d {
+        let mut row = Vec::new();
+        if q[r] != 0.0 {
+            row.push((0, q[r]));
+        }
+        for (col, w) in (1..).zip(groups.iter().flat_map(|g| g.iter())) {
+            if w[r] != 0.0 {
+                row.push((col, -w[r]));
+            }
         }
         p.add_eq(row, 0.0);
     }
-    p.add_le((0..n).map(|i| (i, 1.0)).collect(), 1.0);
-    for i in 0..=n {
-        p.nonneg(i);
+    let mut col = 1;
+    for g in groups {
+        p.add_le((col..col + g.len()).map(|j| (j, 1.0)).collect(), 1.0);
+        col += g.len();
     }
-    let s = p.solve_optimal("ray shooting")?;
-    Ok(s.x[n].max(0.0))
+    for j in 0..=n {
+        p.nonneg(j);
+    }
+    let s = p.solve_optimal("ray-shooting LP")?;
+    Ok(RayShot {
+        lambda: s.x[0].max(0.0),
+        forces: s.x[1..].to_vec(),
+        dual: s.dual[..d].to_vec(),
+    })
 }
 
 /// `min σ t_k` s.t. `t·w_i ≥ 0`, `|t|_∞ ≤ 1`; `Some(t)` when the minimum is below `−tol`.

@@ -600,80 +600,28 @@ pub struct LpRayOracle {
     pub vertices: Vec<DVector<f64>>,
 }
 
-/// One ray-shooting query: `λ_Q(q) = max{λ : λq ∈ conv Q}` and the facet `(a, b)` of
-/// `conv Q` the ray leaves through (unit `a`, `a·x ≤ b` on `conv Q`), from the LP's dual.
-/// `None` when the LP is infeasible or the solver fails.
+/// One ray-shooting query: `λ_Q(q) = max{λ : λq ∈ conv({0} ∪ Q)}` and the facet `(a, b)`
+/// the ray leaves through (unit `a`, `a·x ≤ b` on `conv({0} ∪ Q)`), from the one
+/// ray-shooting LP ([`crate::wrench::closure::ray_shot`]). `λ` is `b / (a·q)` with `b`
+/// evaluated exactly, so it is never above the true value by more than the dual's error.
+/// `None` when the solver fails or its dual gives no direction with `a·q > 0`.
 pub fn ray_shoot(points: &[&DVector<f64>], q: &DVector<f64>) -> Option<(f64, DVector<f64>, f64)> {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{
-        DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
-    };
-    let m = points.len();
-    let d = q.len();
-    // x = [μ_1..μ_m, λ]; min −λ s.t. Σ μ_i p_i − λ q = 0, Σ μ_i = 1, μ ≥ 0.
-    let nrows = d + 1 + m;
-    let ncols = m + 1;
-    let mut colptr = Vec::with_capacity(ncols + 1);
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    colptr.push(0);
-    for (i, p) in points.iter().enumerate() {
-        for r in 0..d {
-            if p[r] != 0.0 {
-                rowval.push(r);
-                nzval.push(p[r]);
-            }
-        }
-        rowval.push(d);
-        nzval.push(1.0);
-        rowval.push(d + 1 + i);
-        nzval.push(-1.0);
-        colptr.push(rowval.len());
-    }
-    for r in 0..d {
-        if q[r] != 0.0 {
-            rowval.push(r);
-            nzval.push(-q[r]);
-        }
-    }
-    colptr.push(rowval.len());
-    let a = CscMatrix::new(nrows, ncols, colptr, rowval, nzval);
-    let p = CscMatrix::zeros((ncols, ncols));
-    let mut c = vec![0.0; ncols];
-    c[m] = -1.0;
-    let mut b = vec![0.0; nrows];
-    b[d] = 1.0;
-    let cones = [ZeroConeT(d + 1), NonnegativeConeT(m)];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(200)
-        .build()
-        .ok()?;
-    let mut solver = DefaultSolver::new(&p, &c, &a, &b, &cones, settings).ok()?;
-    solver.solve();
-    if !matches!(
-        solver.solution.status,
-        SolverStatus::Solved | SolverStatus::AlmostSolved
-    ) {
-        return None;
-    }
-    let z = &solver.solution.z;
-    let mut n = DVector::from_iterator(d, (0..d).map(|r| -z[r]));
+    let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
+    let shot = crate::wrench::closure::ray_shot(&[&owned], q).ok()?;
+    let n = DVector::from_column_slice(&shot.dual);
     let len = n.norm();
     if !(len.is_finite() && len > 0.0) {
         return None;
     }
-    n /= len;
-    // Exact offset of the supporting hyperplane with this normal.
-    let off = points
-        .iter()
-        .map(|p| n.dot(p))
-        .fold(f64::NEG_INFINITY, f64::max);
+    // The dual's sign convention: the normal is ±z; the face the ray leaves through has
+    // a·q > 0.
+    let n = if n.dot(q) < 0.0 { -n / len } else { n / len };
+    let off = owned.iter().map(|p| n.dot(p)).fold(0.0, f64::max);
     let nq = n.dot(q);
     let lambda = if nq > GAUGE_ZERO {
         off / nq
     } else {
-        solver.solution.x[m]
+        shot.lambda
     };
     Some((lambda, n, off))
 }
