@@ -687,10 +687,11 @@ impl BadFacetOracle for LpRayOracle {
 /// FIND BAD FACET through the measures module's engine ([`crate::measure::engine::run`]):
 /// the early stop at `ρ₀` (a cover, with the engine's certificate as support), the
 /// early stop below `ρ₀` (a supporting halfspace `a·x ≤ h_R(a)` with `h_R(a)/h_L(a) < ρ₀`:
-/// valid for Lemma 4.2.2), or the nearest facet of `conv({0} ∪ R)` the run ended on
-/// (confirmed in exact mode; with a relative gap, a facet of the inner polytope whose key
-/// is the certified lower bound). When `R` is not in closure, the engine's separating
-/// direction `a` (`a·p ≤ 0` on `R`) is the hyperplane returned.
+/// valid for Lemma 4.2.2), or the confirmed nearest facet of `conv({0} ∪ R)` in exact
+/// mode; a run stopped by its gap or a cap answers with the best supporting halfspace it
+/// queried (key: an upper bound; `lower`: the certified lower bound). When `R` is not in
+/// closure, the engine's separating direction `a` (`a·p ≤ 0` on `R`) is the hyperplane
+/// returned.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineOracle {
     /// The target `L`.
