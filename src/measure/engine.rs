@@ -23,7 +23,8 @@
 //!    (the facet is *confirmed*: a facet of `P`), or the relative gap reaches the
 //!    tolerance, or, when a threshold is given, `lower ≥ ρ₀` (reached) or `upper < ρ₀`
 //!    (proven below it by the best queried halfspace). The points used by the vertices of
-//!    the final surface are the lower bound's certificate (`EngineResult::support`). Otherwise insert `s`: the
+//!    the final surface are the lower bound's certificate (`EngineResult::support`).
+//!    Otherwise insert `s`: the
 //!    facets it sees (flood fill from the popped facet over neighbours, `a·s − b >
 //!    FACET_EPS·s`) are removed, the horizon ridges are coned to `s`.
 //! 4. *Refine the upper bound* when a cap (iterations, [`MAX_FACETS`]) stopped the run
@@ -720,7 +721,7 @@ impl<'a> Engine<'a> {
     /// that proves the lower bound), or by every vertex found (a step left the surface
     /// open); sorted, without duplicates.
     fn certificate_points(&self, closed: bool) -> Vec<usize> {
-        let mut used = vec![false; self.vertex_count()];
+        let mut used = vec![!closed; self.vertex_count()];
         if closed {
             for (i, f) in self.facets.iter().enumerate() {
                 if f.alive {
@@ -729,8 +730,6 @@ impl<'a> Engine<'a> {
                     }
                 }
             }
-        } else {
-            used.iter_mut().for_each(|u| *u = true);
         }
         let mut out: Vec<usize> = (0..used.len())
             .filter(|&v| used[v])

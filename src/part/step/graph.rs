@@ -328,30 +328,24 @@ impl Graph {
             .with_hint("copy or export the file again in full"));
         }
         let schema = schema_of(file, text)?;
-        match reader_hazard(text) {
-            Some((line, ReaderHazard::Overflow(digits))) => {
-                return Err(Error::input(
-                    file,
-                    format!("line {line}"),
+        if let Some((line, hazard)) = reader_hazard(text) {
+            let (what, hint) = match hazard {
+                ReaderHazard::Overflow(digits) => (
                     format!(
                         "the number {} does not fit in a 64-bit integer",
                         shown(digits, 24)
                     ),
-                )
-                .with_hint("the file is corrupt: export it again"))
-            }
-            Some((line, ReaderHazard::NamedReference(name))) => {
-                return Err(Error::input(
-                    file,
-                    format!("line {line}"),
+                    "the file is corrupt: export it again",
+                ),
+                ReaderHazard::NamedReference(name) => (
                     format!(
                         "`{}` is a constant or value-instance reference; clampwise reads only references to entity instances (#123)",
                         shown(name, 24)
                     ),
-                )
-                .with_hint("export the part again from CAD (plain AP203/AP214/AP242 entity instances), or repair the corrupt reference"))
-            }
-            None => {}
+                    "export the part again from CAD (plain AP203/AP214/AP242 entity instances), or repair the corrupt reference",
+                ),
+            };
+            return Err(Error::input(file, format!("line {line}"), what).with_hint(hint));
         }
         let exchange = match ruststep::parser::parse(text) {
             Ok(ex) => ex,

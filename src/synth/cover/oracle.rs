@@ -628,15 +628,11 @@ pub fn ray_shoot(points: &[&DVector<f64>], q: &DVector<f64>) -> Option<(f64, DVe
 
 impl BadFacetOracle for LpRayOracle {
     fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
-        let Some(d) = points.first().map(|p| p.len()) else {
+        if points.is_empty() {
             return ExpandingOracle::new(Gauge::Polytope(self.vertices.clone()))
                 .find_bad_facet(points, threshold);
-        };
-        let zero = DVector::zeros(d);
-        let mut with_origin: Vec<&DVector<f64>> = points.to_vec();
-        with_origin.push(&zero);
-        let points_in = points;
-        let points = &with_origin[..];
+        }
+        // The ray-shooting LP is over conv({0} ∪ R) already.
         let mut worst: Option<(f64, DVector<f64>, f64)> = None;
         for q in &self.vertices {
             if q.norm() <= GAUGE_ZERO {
@@ -644,7 +640,7 @@ impl BadFacetOracle for LpRayOracle {
             }
             let Some((lambda, n, off)) = ray_shoot(points, q) else {
                 return ExpandingOracle::new(Gauge::Polytope(self.vertices.clone()))
-                    .find_bad_facet(points_in, threshold);
+                    .find_bad_facet(points, threshold);
             };
             if worst.as_ref().is_none_or(|w| lambda < w.0) {
                 worst = Some((lambda, n, off));
@@ -655,7 +651,7 @@ impl BadFacetOracle for LpRayOracle {
                 }
             }
         }
-        let all: Vec<usize> = (0..points_in.len()).collect();
+        let all: Vec<usize> = (0..points.len()).collect();
         match worst {
             None => OracleAnswer::Covered {
                 lower: f64::INFINITY,
