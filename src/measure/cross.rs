@@ -141,7 +141,7 @@ pub fn lp_bounds(set: &SupportSet, target: &Target) -> Result<Option<Bounds>, Me
 
 /// The wrench of the LP's forces after clipping to `f ≥ 0` and scaling each group's sum
 /// to at most 1: a point of `P` (the forces are feasible for the force model).
-fn point_in_p(groups: &[Vec<DVector<f64>>], shot: &RayShot, d: usize) -> Vec<f64> {
+pub(super) fn point_in_p(groups: &[Vec<DVector<f64>>], shot: &RayShot, d: usize) -> Vec<f64> {
     let mut x = vec![0.0; d];
     let mut k = 0;
     for g in groups {

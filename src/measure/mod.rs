@@ -44,6 +44,7 @@ pub mod forces;
 pub mod hull;
 mod named;
 pub mod polytope;
+pub mod sections;
 
 use nalgebra::DVector;
 
@@ -399,7 +400,15 @@ pub fn measure(
         // the engine gave up before enclosing the origin, a positive axis-ray lower bound
         // for the ball proves closure (a ball about the origin lies in P). A failed LP
         // leaves the engine's certified result as it is.
-        if let Ok(Some(lp)) = cross::lp_bounds(&support, &target) {
+        let lp = cross::lp_bounds(&support, &target).ok().flatten();
+        let sections = sections::section_bounds(&support, &target, block)
+            .ok()
+            .flatten();
+        let lp = match (lp, sections) {
+            (Some(a), Some(s)) => Some(cross::tighten(s, Some(a))),
+            (a, s) => a.or(s),
+        };
+        if let Some(lp) = lp {
             if res.closure {
                 res.bounds = cross::tighten(res.bounds, Some(lp));
             } else if lp.lower > 0.0 {
