@@ -13,6 +13,12 @@
 //!   (enumeration for n = 3, and n = 4 with `CLAMPWISE_BENCH_SLOW=1`; benchmarked when
 //!   one run takes at most 2 s).
 //!
+//! - `figures/{before,after}/{ball,ball-k}/k`: the certified bounds of stacked assemblies
+//!   (the `assembly` generator, k = 2, 3, 4: ℝ¹², ℝ¹⁸, ℝ²⁴) as the plan computes them: the
+//!   engine at the plan's high-dimension tolerance tightened with the axis rays
+//!   (`before`), and also with the block sections and the dual ascent
+//!   (`after`, `measure::sections`); the probe prints the relative gap of each.
+//!
 //! Before each case its value, bounds and number of support queries are printed to stderr
 //! with the CPU time per run of this thread (load-independent, unlike criterion's wall
 //! clock on a shared machine). These probes obey the benchmark filter (a case is probed
@@ -25,7 +31,11 @@ use std::time::{Duration, Instant};
 
 use clampwise::measure::ball::{ball_by_enumeration, minkowski_points};
 use clampwise::measure::hull::ConvexHull;
-use clampwise::measure::{largest_scale, EngineResult, ForceModel, Target, Tolerance};
+use clampwise::fixture::plan::quality_tolerance;
+use clampwise::measure::{
+    cross, engine, largest_scale, sections, Bounds, EngineResult, ForceModel, SupportSet, Target,
+    Tolerance,
+};
 use clampwise::wrench::{
     BodyFrame, ConeApprox, Contact, ContactModel, FrictionOptions, Space, WrenchSystem,
 };
@@ -395,5 +405,54 @@ fn bench_max(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sum, bench_assembly, bench_max);
+/// The figure's bounds as the plan computes them: the engine at the plan's tolerance and
+/// the axis rays, and with `sections` also the block sections.
+fn figure_bounds(set: &SupportSet, target: &Target, with_sections: bool) -> Bounds {
+    let r = engine::run(set, target, &quality_tolerance(set.dim()), None);
+    let mut b = cross::tighten(r.bounds, cross::axis_ray_bounds(set, target).unwrap());
+    if with_sections {
+        b = cross::tighten(b, sections::section_bounds(set, target, 6).unwrap());
+    }
+    b
+}
+
+fn bench_figures(c: &mut Criterion) {
+    let mut g = c.benchmark_group("figures");
+    g.sample_size(10);
+    for k in [2usize, 3, 4] {
+        let sys = assembly(k, 4, 100 + k as u64);
+        let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
+        for (tname, target) in [
+            ("ball", Target::Ball),
+            ("ball-k", Target::BallPerBody { block: 6 }),
+        ] {
+            for (name, with) in [("before", false), ("after", true)] {
+                let label = format!("figures/{name}/{tname}/{k}");
+                if !wanted(&label) {
+                    continue;
+                }
+                let b = figure_bounds(&set, &target, with);
+                let (cpu, runs) = cpu_per_run(|| figure_bounds(&set, &target, with));
+                eprintln!(
+                    "{label}: R^{} bounds [{:.6}, {:.6}] gap {:.1} % ({}); cpu {:.3} s/run ({runs} runs)",
+                    sys.dim,
+                    b.lower,
+                    b.upper,
+                    100.0 * b.rel_gap(),
+                    b.method,
+                    cpu.as_secs_f64()
+                );
+                if probe_only() || cpu > Duration::from_secs(5) {
+                    continue;
+                }
+                g.bench_function(BenchmarkId::new(format!("{name}/{tname}"), k), |bch| {
+                    bch.iter(|| figure_bounds(black_box(&set), &target, with))
+                });
+            }
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_sum, bench_assembly, bench_max, bench_figures);
 criterion_main!(benches);
