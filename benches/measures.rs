@@ -29,9 +29,9 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use clampwise::fixture::plan::quality_tolerance;
 use clampwise::measure::ball::{ball_by_enumeration, minkowski_points};
 use clampwise::measure::hull::ConvexHull;
-use clampwise::fixture::plan::quality_tolerance;
 use clampwise::measure::{
     cross, engine, largest_scale, sections, Bounds, EngineResult, ForceModel, SupportSet, Target,
     Tolerance,
