@@ -19,12 +19,20 @@
 //!   (`before`), and also with the block sections and the dual ascent
 //!   (`after`, `measure::sections`); the probe prints the relative gap of each.
 //!
+//! - `figures-stacks/{before,after}/{ball,ball-k}/k`: the same on 20 random stacked
+//!   assemblies each (a plate, blocks in its pockets, pins in the blocks, friction
+//!   0.2–0.5: `tests/it/stacks.rs`) for k = 3 (ℝ¹⁸) and k = 4 (ℝ²⁴), probe only: each
+//!   case's gap, then the median and largest gap and the CPU time per case.
+//!
 //! Before each case its value, bounds and number of support queries are printed to stderr
 //! with the CPU time per run of this thread (load-independent, unlike criterion's wall
 //! clock on a shared machine). These probes obey the benchmark filter (a case is probed
 //! when its label contains the filter), and the `max` probes also run a few more seeds
 //! (`ball-max/engine/n/seed-s`) so the figure is not one lucky grasp. With
 //! `CLAMPWISE_BENCH_PROBE_ONLY=1` only the probes run (no criterion measurement).
+
+#[path = "../tests/it/stacks.rs"]
+mod stacks;
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -454,5 +462,61 @@ fn bench_figures(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sum, bench_assembly, bench_max, bench_figures);
+/// Seeds of the stacked assemblies per body count.
+const STACK_SEEDS: u64 = 20;
+
+fn bench_stacks(_c: &mut Criterion) {
+    for k in [3usize, 4] {
+        for (tname, target) in [
+            ("ball", Target::Ball),
+            ("ball-k", Target::BallPerBody { block: 6 }),
+        ] {
+            for (name, with) in [("before", false), ("after", true)] {
+                let label = format!("figures-stacks/{name}/{tname}/{k}");
+                if !wanted(&label) {
+                    continue;
+                }
+                let mut gaps = Vec::new();
+                let mut cpu = 0.0;
+                for seed in 0..STACK_SEEDS {
+                    let sys = stacks::stacked_assembly(seed, k);
+                    let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
+                    let wall = Instant::now();
+                    let c0 = thread_cpu_seconds();
+                    let b = figure_bounds(&set, &target, with);
+                    let spent = match (c0, thread_cpu_seconds()) {
+                        (Some(a), Some(z)) => z - a,
+                        _ => wall.elapsed().as_secs_f64(),
+                    };
+                    cpu += spent;
+                    eprintln!(
+                        "{label}/seed-{seed}: R^{} bounds [{:.6}, {:.6}] gap {:.1} %; cpu {spent:.3} s",
+                        sys.dim,
+                        b.lower,
+                        b.upper,
+                        100.0 * b.rel_gap()
+                    );
+                    gaps.push(b.rel_gap());
+                }
+                gaps.sort_by(f64::total_cmp);
+                eprintln!(
+                    "{label}: {} assemblies, median gap {:.1} %, largest {:.1} %, mean cpu {:.3} s",
+                    gaps.len(),
+                    100.0 * gaps[gaps.len() / 2],
+                    100.0 * gaps[gaps.len() - 1],
+                    cpu / gaps.len() as f64
+                );
+            }
+        }
+    }
+}
+
+criterion_group!(
+    benches,
+    bench_sum,
+    bench_assembly,
+    bench_max,
+    bench_figures,
+    bench_stacks
+);
 criterion_main!(benches);

@@ -19,5 +19,6 @@ mod part;
 mod plan;
 mod report;
 mod shapes;
+mod stacks;
 #[cfg(feature = "step")]
 mod step;

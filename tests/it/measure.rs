@@ -1057,3 +1057,59 @@ fn cli_unknown_measure_or_force_model_names_are_usage_errors() {
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(json_of(&o)["force_model"], "max");
 }
+
+/// Random stacked assemblies in ℝ¹⁸ and ℝ²⁴ (`stacks.rs`): the figures' bounds as
+/// `measure` computes them (engine at a gap, axis rays, block sections, dual ascent) are
+/// certified both ways. No exact value is affordable there, so the checks are the
+/// independent ones: every sampled direction `u` gives `h_P(u)/h_L(u)` at or above the
+/// lower bound, the block sections' bracket overlaps the engine's, and the combined gap is
+/// no wider than the engine's and the axis rays' alone.
+#[test]
+fn stacked_assemblies_get_certified_figures_in_r18_and_r24() {
+    use clampwise::measure::{ball::target_support, cross, sections};
+    let tol = Tolerance {
+        rel_gap: 1e-2,
+        max_iterations: 3000,
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(18);
+    for (seed, k) in [(0u64, 3usize), (1, 3), (2, 3), (3, 4)] {
+        let sys = crate::stacks::stacked_assembly(seed, k);
+        let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
+        for (kind, target) in [
+            (MeasureKind::BallK, Target::BallPerBody { block: 6 }),
+            (MeasureKind::Ball, Target::Ball),
+        ] {
+            let opts = MeasureOptions {
+                tolerance: tol,
+                ..MeasureOptions::default()
+            };
+            let r = measure(kind, &sys, &opts).unwrap();
+            let b = &r.bounds;
+            assert!(r.closure, "{seed}/{k}: {b:?}");
+            assert!(b.lower > 0.0 && b.lower <= b.upper, "{seed}/{k}: {b:?}");
+            let e = engine::run(&set, &target, &tol, None);
+            let before = cross::tighten(
+                e.bounds.clone(),
+                cross::axis_ray_bounds(&set, &target).unwrap(),
+            );
+            let s = sections::section_bounds(&set, &target, 6).unwrap().unwrap();
+            assert!(
+                s.lower <= e.bounds.upper * (1.0 + 1e-9),
+                "{seed}/{k}: {s:?} {e:?}"
+            );
+            assert!(
+                e.bounds.lower <= s.upper * (1.0 + 1e-9),
+                "{seed}/{k}: {s:?} {e:?}"
+            );
+            assert!(b.lower >= before.lower && b.upper <= before.upper * (1.0 + 1e-12));
+            for _ in 0..400 {
+                let u = DVector::from_fn(sys.dim, |_, _| rng.random_range(-1.0..1.0));
+                let ratio = set.support_value(u.as_slice()) / target_support(&target, &u);
+                assert!(
+                    ratio >= b.lower * (1.0 - 1e-9),
+                    "{seed}/{k}: {ratio} < {b:?}"
+                );
+            }
+        }
+    }
+}
