@@ -135,7 +135,16 @@ pub fn run(args: Args) -> Result<Outcome> {
                 q.value,
                 q.lower,
                 q.upper,
-                if q.exact { "exact" } else { "bounds" },
+                if q.exact {
+                    "exact".to_string()
+                } else if q.upper > 0.0 && q.upper < 1e300 {
+                    format!(
+                        "certified, a relative gap of {:.1} %",
+                        100.0 * (q.upper - q.lower) / q.upper
+                    )
+                } else {
+                    "certified lower bound".to_string()
+                },
                 q.force_model
             );
         }
