@@ -748,4 +748,69 @@ mod tests {
         assert!(!h.contains_origin_interior());
         assert!((h.min_offset() + 0.5f64.sqrt()).abs() < 1e-12);
     }
+
+    /// Known bug (found in stop 25, not fixed): on the boundary points of a polytope
+    /// `{x : a_i·x ≤ 1}` in ℝ⁶ — ray exits along the axes and along clusters of nearby
+    /// directions, with 1e-10 noise, as ray-shooting LPs give them — 166 of these 300
+    /// hulls leave an input point outside a facet by more than 10× their `tolerance`, 34 by
+    /// more than 1e-6, the worst by 1.8e-2, and they have far too many facets (1 345 for 45
+    /// points in one case). Run with `--ignored` when working on it.
+    #[test]
+    #[ignore = "known bug: hulls of noisy near-coplanar points in R^6 leave points outside (stop 25)"]
+    fn hulls_of_noisy_ray_exits_contain_every_point() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let d = 6;
+        let mut bad = Vec::new();
+        for case in 0..300 {
+            let a: Vec<DVector<f64>> = (0..8 + case % 20)
+                .map(|_| DVector::from_fn(d, |_, _| rng.random_range(-4.0..4.0)))
+                .collect();
+            let mut dirs: Vec<DVector<f64>> = Vec::new();
+            for i in 0..d {
+                for s in [1.0, -1.0] {
+                    let mut e = DVector::zeros(d);
+                    e[i] = s;
+                    dirs.push(e);
+                }
+            }
+            for _ in 0..10 + case % 30 {
+                let u = DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)).normalize();
+                dirs.push(u.clone());
+                for _ in 0..rng.random_range(0..4) {
+                    let eps = 10f64.powi(-rng.random_range(1..5));
+                    dirs.push(
+                        (&u + DVector::from_fn(d, |_, _| rng.random_range(-eps..eps))).normalize(),
+                    );
+                }
+            }
+            let pts: Vec<DVector<f64>> = dirs
+                .iter()
+                .filter_map(|u| {
+                    let g = a.iter().map(|ai| ai.dot(u)).fold(0.0f64, f64::max);
+                    (g > 0.0).then(|| {
+                        u / g + DVector::from_fn(d, |_, _| rng.random_range(-1e-10..1e-10))
+                    })
+                })
+                .collect();
+            let Ok(h) = ConvexHull::new(&pts) else {
+                continue;
+            };
+            let worst = h
+                .facets
+                .iter()
+                .flat_map(|f| pts.iter().map(move |p| f.normal.dot(p) - f.offset))
+                .fold(f64::MIN, f64::max);
+            if worst > 10.0 * h.tolerance {
+                bad.push((case, worst));
+            }
+        }
+        let far = bad.iter().filter(|b| b.1 > 1e-6).count();
+        let max = bad.iter().map(|b| b.1).fold(0.0, f64::max);
+        assert!(
+            bad.is_empty(),
+            "{} hulls miss points ({far} by over 1e-6, the worst by {max:.3e}): {:?}",
+            bad.len(),
+            &bad[..bad.len().min(5)]
+        );
+    }
 }
