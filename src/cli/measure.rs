@@ -344,6 +344,9 @@ fn evaluate(
         },
         other => Error::input(file, "", other.to_string()),
     })?;
+    for n in &r.notes {
+        eprintln!("warning: {}: {n}", file.display());
+    }
     let (torque_reference, characteristic_length) = frames_json(doc.space, frames);
     let reference_point = r.reference_offset.as_ref().map(|off| {
         OneOrMany::of(

@@ -108,6 +108,50 @@ pub fn target_support(target: &Target, u: &DVector<f64>) -> f64 {
     }
 }
 
+/// A point of `L` that maximizes `u` (a subgradient of `h_L` at `u`: the direction of the
+/// ray that tests the face of `P` with normal `u`). A polytope target with no vertex on
+/// the positive side of `u` gives the origin (`L` is taken with it, as in `h_L ≥ 0`
+/// directions only).
+pub fn target_argmax(target: &Target, u: &DVector<f64>) -> DVector<f64> {
+    let argmax = |vs: &[DVector<f64>]| -> Option<DVector<f64>> {
+        vs.iter()
+            .filter(|v| v.len() == u.len())
+            .max_by(|a, b| a.dot(u).total_cmp(&b.dot(u)))
+            .filter(|v| v.dot(u) > 0.0)
+            .cloned()
+    };
+    match target {
+        Target::Ball => {
+            let n = u.norm();
+            if n > 0.0 {
+                u / n
+            } else {
+                DVector::zeros(u.len())
+            }
+        }
+        Target::BallPerBody { block } => {
+            let mut z = u.clone();
+            for c in z.as_mut_slice().chunks_mut((*block).max(1)) {
+                let n = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if n > 0.0 {
+                    c.iter_mut().for_each(|v| *v /= n);
+                }
+            }
+            z
+        }
+        Target::Polytope(vs) => argmax(vs).unwrap_or_else(|| DVector::zeros(u.len())),
+        Target::PolytopeSum(ls) => {
+            let mut z = DVector::zeros(u.len());
+            for l in ls {
+                if let Some(v) = argmax(l) {
+                    z += v;
+                }
+            }
+            z
+        }
+    }
+}
+
 /// Every vertex candidate of the Minkowski sum `⊕_j conv({0} ∪ groups[j])`: all sums
 /// choosing the origin or one point per group — `∏ (m_j + 1)` points. For tests and
 /// benchmarks only (this is what GraspIt! enumerates).
@@ -171,9 +215,7 @@ mod tests {
         for d in [2usize, 3, 4, 6] {
             for _ in 0..20 {
                 let n = d + 1 + rng.random_range(0..12);
-                let pts: Vec<DVector<f64>> = (0..n)
-                    .map(|_| DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)))
-                    .collect();
+                let pts: Vec<DVector<f64>> = crate::measure::testing::random_points(&mut rng, n, d);
                 let r = largest_scale_points(&pts, &Target::Ball, &Tolerance::default());
                 let e = ball_by_enumeration(&pts).unwrap();
                 assert!(

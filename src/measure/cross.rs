@@ -23,8 +23,9 @@
 
 use nalgebra::DVector;
 
+use super::ball::target_support;
 use super::engine::SupportSet;
-use super::polytope::{self, RayShot};
+use super::polytope::{self, RayShooter};
 use super::{Bounds, MeasureError, Target};
 
 /// Above this dimension the engine may give up before enclosing the origin (its caps),
@@ -34,70 +35,118 @@ pub const ENGINE_CLOSURE_DIM: usize = 6;
 /// Name of the method in [`Bounds::method`].
 pub const METHOD: &str = "axis-rays";
 
-/// Certified bounds on `ρ_L(P)` for `L` the ball or the ball per body (see the module
-/// docs); `None` for the polytope targets (their LP twin is exact:
-/// [`polytope::scale_by_lp`]).
-pub fn axis_ray_bounds(set: &SupportSet, target: &Target) -> Result<Option<Bounds>, MeasureError> {
-    let block = match target {
-        Target::Ball => None,
-        Target::BallPerBody { block } => Some(*block),
-        Target::Polytope(_) | Target::PolytopeSum(_) => return Ok(None),
+/// The `2d` axis rays of a support set, shot once: the points of `P` they reach and their
+/// duals, shared by the axis-ray bounds ([`AxisShots::bounds`]) and the block sections
+/// ([`super::sections`]).
+#[derive(Debug, Clone)]
+pub struct AxisShots {
+    /// Per axis `i` and sign `s` (entry `2i` for `+`, `2i + 1` for `−`): the point `x_i^s`
+    /// of `P` from the shot's clipped forces.
+    pub points: Vec<Vec<f64>>,
+    /// The shots' duals, in the same order.
+    pub duals: Vec<Vec<f64>>,
+    /// `m_i = min(t_i^+, t_i^−)`, the reach along each axis.
+    pub reach: Vec<f64>,
+    /// `δ = max |x_i^s − s·t_i^s·e_i|`, the largest off-axis part of a point.
+    pub delta: f64,
+}
+
+/// The axis direction `s·e_i` of entry `n` of [`AxisShots`].
+fn axis_direction(d: usize, n: usize) -> DVector<f64> {
+    let mut q = DVector::zeros(d);
+    q[n / 2] = if n % 2 == 0 { 1.0 } else { -1.0 };
+    q
+}
+
+/// Shoots the `2d` axis rays of the shooter's set (`2d` LPs).
+pub fn axis_shots(sh: &mut RayShooter) -> Result<AxisShots, MeasureError> {
+    let d = sh.set().dim();
+    let mut out = AxisShots {
+        points: Vec::with_capacity(2 * d),
+        duals: Vec::with_capacity(2 * d),
+        reach: vec![f64::INFINITY; d],
+        delta: 0.0,
     };
-    let d = set.dim();
-    if d == 0 {
+    for n in 0..2 * d {
+        let (i, s) = (n / 2, if n % 2 == 0 { 1.0 } else { -1.0 });
+        let shot = sh.shoot(&axis_direction(d, n))?;
+        let x = sh.point(&shot);
+        let off = x
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| *r != i)
+            .map(|(_, v)| v * v)
+            .sum::<f64>()
+            .sqrt();
+        out.delta = out.delta.max(off);
+        out.reach[i] = out.reach[i].min(s * x[i]);
+        out.points.push(x);
+        out.duals.push(shot.dual);
+    }
+    Ok(out)
+}
+
+impl AxisShots {
+    /// The certified radius `1/√(Σ_i 1/m_i²) − δ` of a ball about the origin inside `P`
+    /// (the ball's lower bound of the module docs); `0` when some axis ray does not leave
+    /// the origin.
+    pub fn ball_radius(&self) -> f64 {
+        if self.reach.is_empty() || !self.reach.iter().all(|&m| m > 0.0) {
+            return 0.0;
+        }
+        let h = self.reach.iter().map(|m| 1.0 / (m * m)).sum::<f64>().sqrt();
+        (1.0 / h - self.delta).max(0.0)
+    }
+
+    /// Certified bounds on `ρ_L(P)` for `L` the ball or the ball per body (see the module
+    /// docs); `None` for the polytope targets.
+    pub fn bounds(&self, set: &SupportSet, target: &Target) -> Option<Bounds> {
+        let block = match target {
+            Target::Ball => None,
+            Target::BallPerBody { block } => Some((*block).max(1)),
+            Target::Polytope(_) | Target::PolytopeSum(_) => return None,
+        };
+        let d = self.reach.len();
+        if d == 0 {
+            return None;
+        }
+        let mut upper = f64::INFINITY;
+        for z in &self.duals {
+            for sign in [1.0, -1.0] {
+                let a = DVector::from_iterator(d, z.iter().map(|v| sign * v));
+                let h = target_support(target, &a);
+                if h > 0.0 && h.is_finite() {
+                    upper = upper.min(set.support_value(a.as_slice()) / h);
+                }
+            }
+        }
+        let lower = if self.reach.iter().all(|&m| m > 0.0) {
+            let inv = |m: f64| 1.0 / (m * m);
+            let h = match block {
+                None => self.reach.iter().map(|&m| inv(m)).sum::<f64>().sqrt(),
+                Some(b) => self
+                    .reach
+                    .chunks(b)
+                    .map(|c| c.iter().map(|&m| inv(m)).sum::<f64>().sqrt())
+                    .sum(),
+            };
+            (1.0 / h - self.delta).max(0.0)
+        } else {
+            0.0
+        };
+        Some(Bounds::new(lower, upper, 2 * d, METHOD))
+    }
+}
+
+/// Certified bounds on `ρ_L(P)` for `L` the ball or the ball per body (see the module
+/// docs): [`axis_shots`] then [`AxisShots::bounds`]; `None` for the polytope targets
+/// (their LP twin is exact: [`polytope::scale_by_lp`]).
+pub fn axis_ray_bounds(set: &SupportSet, target: &Target) -> Result<Option<Bounds>, MeasureError> {
+    if matches!(target, Target::Polytope(_) | Target::PolytopeSum(_)) || set.dim() == 0 {
         return Ok(None);
     }
-    let groups = set.group_points();
-    let h_l = |a: &[f64]| -> f64 {
-        match block {
-            None => a.iter().map(|x| x * x).sum::<f64>().sqrt(),
-            Some(b) => a
-                .chunks(b.max(1))
-                .map(|c| c.iter().map(|x| x * x).sum::<f64>().sqrt())
-                .sum(),
-        }
-    };
-    let mut reach = vec![f64::INFINITY; d];
-    let mut delta: f64 = 0.0;
-    let mut upper = f64::INFINITY;
-    for i in 0..d {
-        for s in [1.0, -1.0] {
-            let mut q = DVector::zeros(d);
-            q[i] = s;
-            let shot = polytope::ray_shot(set, &q)?;
-            let x = point_in_p(&groups, &shot, d);
-            let t = s * x[i];
-            let mut off: f64 = 0.0;
-            for (r, v) in x.iter().enumerate() {
-                if r != i {
-                    off += v * v;
-                }
-            }
-            delta = delta.max(off.sqrt());
-            reach[i] = reach[i].min(t);
-            for sign in [1.0, -1.0] {
-                let a: Vec<f64> = shot.dual.iter().map(|z| sign * z).collect();
-                let h = h_l(&a);
-                if h > 0.0 && h.is_finite() {
-                    upper = upper.min(set.support_value(&a) / h);
-                }
-            }
-        }
-    }
-    let lower = if reach.iter().all(|&m| m > 0.0) {
-        let inv = |m: f64| 1.0 / (m * m);
-        let h = match block {
-            None => reach.iter().map(|&m| inv(m)).sum::<f64>().sqrt(),
-            Some(b) => reach
-                .chunks(b.max(1))
-                .map(|c| c.iter().map(|&m| inv(m)).sum::<f64>().sqrt())
-                .sum(),
-        };
-        (1.0 / h - delta).max(0.0)
-    } else {
-        0.0
-    };
-    Ok(Some(Bounds::new(lower, upper, 2 * d, METHOD)))
+    let shots = axis_shots(&mut RayShooter::new(set))?;
+    Ok(shots.bounds(set, target))
 }
 
 /// A certified lower bound on `ρ_L(P)` for a direct sum `L = L_1 ⊕ … ⊕ L_k` of polytopes
@@ -131,36 +180,6 @@ pub fn summand_bounds(set: &SupportSet, target: &Target) -> Result<Option<Bounds
 /// Name of the method of [`summand_bounds`] in [`Bounds::method`].
 pub const SUMMAND_METHOD: &str = "summand-lps";
 
-/// The bounds of [`axis_ray_bounds`] or [`summand_bounds`], whichever applies to `target`.
-pub fn lp_bounds(set: &SupportSet, target: &Target) -> Result<Option<Bounds>, MeasureError> {
-    match target {
-        Target::PolytopeSum(_) => summand_bounds(set, target),
-        _ => axis_ray_bounds(set, target),
-    }
-}
-
-/// The wrench of the LP's forces after clipping to `f ≥ 0` and scaling each group's sum
-/// to at most 1: a point of `P` (the forces are feasible for the force model).
-pub(super) fn point_in_p(groups: &[Vec<DVector<f64>>], shot: &RayShot, d: usize) -> Vec<f64> {
-    let mut x = vec![0.0; d];
-    let mut k = 0;
-    for g in groups {
-        let f: Vec<f64> = shot.forces[k..k + g.len()]
-            .iter()
-            .map(|&v| if v.is_finite() { v.max(0.0) } else { 0.0 })
-            .collect();
-        k += g.len();
-        let total: f64 = f.iter().sum();
-        let scale = if total > 1.0 { 1.0 / total } else { 1.0 };
-        for (w, fi) in g.iter().zip(&f) {
-            for (r, xr) in x.iter_mut().enumerate() {
-                *xr += fi * scale * w[r];
-            }
-        }
-    }
-    x
-}
-
 /// The engine's bounds tightened with [`axis_ray_bounds`]: the larger lower bound and the
 /// smaller upper bound (both certified). The method names the engine's when it gave the
 /// lower bound, else the LP bound's.
@@ -181,15 +200,10 @@ pub fn tighten(engine: Bounds, axis: Option<Bounds>) -> Bounds {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::measure::testing::random_points;
     use crate::measure::{engine, Tolerance};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    fn random_points(rng: &mut ChaCha8Rng, n: usize, d: usize) -> Vec<DVector<f64>> {
-        (0..n)
-            .map(|_| DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)))
-            .collect()
-    }
 
     #[test]
     fn cross_polytope_gives_its_inradius() {

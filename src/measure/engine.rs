@@ -1705,6 +1705,45 @@ mod tests {
     }
 
     #[test]
+    fn the_engines_flat_target_agrees_with_the_target_support_and_argmax() {
+        use crate::measure::ball::{target_argmax, target_support};
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x7A6E);
+        let d = 6;
+        let vs = crate::measure::testing::random_points(&mut rng, 7, d);
+        let mut sum = vec![vs[..3].to_vec(), vs[3..].to_vec()];
+        for (j, l) in sum.iter_mut().enumerate() {
+            for v in l.iter_mut() {
+                v.rows_mut(3 * (1 - j), 3).fill(0.0);
+            }
+        }
+        let targets = [
+            Target::Ball,
+            Target::BallPerBody { block: 3 },
+            Target::Polytope(vs.clone()),
+            Target::PolytopeSum(sum),
+        ];
+        for t in &targets {
+            let f = TargetFn::new(t, d);
+            for u in crate::measure::testing::random_points(&mut rng, 40, d) {
+                let u = u.normalize();
+                let h = target_support(t, &u);
+                assert!(
+                    (f.h(u.as_slice()) - h.max(0.0)).abs() < 1e-12 || h < 0.0,
+                    "{t:?}"
+                );
+                let mut g = vec![0.0; d];
+                f.add_subgradient(u.as_slice(), &mut g);
+                let z = target_argmax(t, &u);
+                if !matches!(t, Target::Polytope(_)) || h > 0.0 {
+                    let diff = (DVector::from_vec(g) - z).norm();
+                    assert!(diff < 1e-12, "{t:?}: {diff}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn cube_vertices_give_distance_to_faces() {
         let mut pts = Vec::new();
         for i in 0..8 {

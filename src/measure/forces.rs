@@ -364,9 +364,7 @@ mod tests {
         for d in 1..=6 {
             for _ in 0..20 {
                 let n = d + 1 + rng.random_range(0..10);
-                let pts: Vec<DVector<f64>> = (0..n)
-                    .map(|_| DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)))
-                    .collect();
+                let pts: Vec<DVector<f64>> = crate::measure::testing::random_points(&mut rng, n, d);
                 let mut lambda: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..1.0)).collect();
                 let before: f64 = lambda.iter().sum();
                 let x: DVector<f64> = pts

@@ -562,17 +562,12 @@ impl<'a> Quickhull<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::measure::testing::random_points;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
     fn v(xs: &[f64]) -> DVector<f64> {
         DVector::from_column_slice(xs)
-    }
-
-    fn random_points(rng: &mut ChaCha8Rng, n: usize, d: usize) -> Vec<DVector<f64>> {
-        (0..n)
-            .map(|_| DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)))
-            .collect()
     }
 
     /// Brute-force checks: every point inside every facet, every facet has ≥ d points on

@@ -45,6 +45,8 @@ pub mod hull;
 mod named;
 pub mod polytope;
 pub mod sections;
+#[cfg(test)]
+mod testing;
 
 use nalgebra::DVector;
 
@@ -314,6 +316,9 @@ pub struct MeasureResult {
     pub separating: Option<DVector<f64>>,
     /// The facet the engine stopped on (not for `ellipsoid`).
     pub facet: Option<EngineFacet>,
+    /// What the caller should tell the user about how the figure was obtained (a failed
+    /// LP whose bounds are missing from it).
+    pub notes: Vec<String>,
 }
 
 /// Why a measure could not be computed (bad settings, not bad grasps).
@@ -387,10 +392,12 @@ pub fn measure(
                 reference_offset: Some(r.reference_offset),
                 separating: r.separating,
                 facet: None,
+                notes: Vec::new(),
             });
         }
     };
     let mut res = engine::run(&support, &target, &opts.tolerance, None);
+    let mut notes = Vec::new();
     if matches!(
         kind,
         MeasureKind::Ball | MeasureKind::BallK | MeasureKind::Nasty
@@ -399,32 +406,21 @@ pub fn measure(
         // The engine stopped at its gap or caps (ℝ^{6k}): tighten with the LP bounds. When
         // the engine gave up before enclosing the origin, a positive axis-ray lower bound
         // for the ball proves closure (a ball about the origin lies in P). A failed LP
-        // leaves the engine's certified result as it is.
-        let lp = cross::lp_bounds(&support, &target).ok().flatten();
-        let sections = sections::section_bounds(&support, &target, block)
-            .ok()
-            .flatten();
-        let lp = match (lp, sections) {
-            (Some(a), Some(s)) => Some(cross::tighten(s, Some(a))),
-            (a, s) => a.or(s),
-        };
-        if let Some(lp) = lp {
-            if res.closure {
-                res.bounds = cross::tighten(res.bounds, Some(lp));
-            } else if lp.lower > 0.0 {
-                let proven = match kind {
-                    MeasureKind::Nasty => matches!(
-                        cross::axis_ray_bounds(&support, &Target::Ball),
-                        Ok(Some(b)) if b.lower > 0.0
-                    ),
-                    _ => true,
-                };
-                if proven {
+        // keeps the engine's certified result and says so in the notes.
+        match lp_bounds(&support, &target, block) {
+            Ok((Some(lp), ball_radius)) => {
+                if res.closure {
+                    res.bounds = cross::tighten(res.bounds, Some(lp));
+                } else if lp.lower > 0.0 && (kind != MeasureKind::Nasty || ball_radius > 0.0) {
                     res.closure = true;
                     res.separating = None;
                     res.bounds = lp;
                 }
             }
+            Ok((None, _)) => {}
+            Err(e) => notes.push(format!(
+                "the LP bounds failed ({e}); the figure is the expanding polytope's alone"
+            )),
         }
     }
     if kind == MeasureKind::Task && !res.closure {
@@ -441,5 +437,32 @@ pub fn measure(
         reference_offset: None,
         separating: res.separating,
         facet: res.facet,
+        notes,
     })
+}
+
+/// The LP bounds on a target the engine did not close, and the axis rays' certified ball
+/// radius (which proves closure): the axis rays shot once, then the axis-ray bounds and
+/// the block sections ([`cross::AxisShots::bounds`], [`sections::section_bounds_from`])
+/// for the ball targets, the summand LPs and the sections for an assembly's nasty target.
+fn lp_bounds(
+    set: &SupportSet,
+    target: &Target,
+    block: usize,
+) -> Result<(Option<Bounds>, f64), MeasureError> {
+    if set.dim() == 0 {
+        return Ok((None, 0.0));
+    }
+    let mut shooter = polytope::RayShooter::new(set);
+    let axis = cross::axis_shots(&mut shooter)?;
+    let first = match target {
+        Target::PolytopeSum(_) => cross::summand_bounds(set, target)?,
+        _ => axis.bounds(set, target),
+    };
+    let sections = sections::section_bounds_from(&mut shooter, &axis, target, block)?;
+    let merged = match (first, sections) {
+        (Some(a), Some(s)) => Some(cross::tighten(s, Some(a))),
+        (a, s) => a.or(s),
+    };
+    Ok((merged, axis.ball_radius()))
 }

@@ -165,12 +165,13 @@ pub fn polygon_boundary_wrenches(
 /// origin, in closure or not). The twin of the engine for polytope targets, and the task
 /// measure without closure. A vertex `q = 0` constrains nothing.
 pub fn scale_by_lp(set: &SupportSet, vertices: &[DVector<f64>]) -> Result<f64, MeasureError> {
+    let mut shooter = RayShooter::new(set);
     let mut best = f64::INFINITY;
     for q in vertices {
         if q.iter().all(|&x| x == 0.0) {
             continue;
         }
-        best = best.min(ray_lp(set, q)?);
+        best = best.min(shooter.shoot(q)?.lambda);
     }
     Ok(if best.is_finite() { best } else { 0.0 })
 }
@@ -181,23 +182,94 @@ pub fn task_lp(set: &SupportSet, vertices: &[DVector<f64>]) -> Result<f64, Measu
     scale_by_lp(set, vertices)
 }
 
-/// LP in `x = [λ, f_1..f_n]`: minimize `−λ` s.t. `λ q − Σ f_i w_i = 0`, `Σ_{i∈g} f_i ≤ 1`
-/// per group, `f ≥ 0`, `λ ≥ 0`.
-fn ray_lp(set: &SupportSet, q: &DVector<f64>) -> Result<f64, MeasureError> {
-    ray_shot(set, q).map(|r| r.lambda)
-}
-
 pub use crate::wrench::closure::RayShot;
 
-/// The ray-shooting LP `max{λ : λ·q ∈ P}` with its primal forces and dual (see [`ray_lp`]):
-/// the one LP of [`crate::wrench::closure::ray_shot`] on the set's groups.
+/// The ray-shooting LP `max{λ : λ·q ∈ P}` with its primal forces and dual: one shot of a
+/// [`RayShooter`] (callers shooting many rays keep one shooter, which lays out the set's
+/// groups once).
 pub fn ray_shot(set: &SupportSet, q: &DVector<f64>) -> Result<RayShot, MeasureError> {
-    let groups = set.group_points();
-    let refs: Vec<&[DVector<f64>]> = groups.iter().map(|g| g.as_slice()).collect();
-    crate::wrench::closure::ray_shot(&refs, q).map_err(|e| MeasureError::Solver {
-        routine: "ray-shooting LP",
-        message: e.to_string(),
-    })
+    RayShooter::new(set).shoot(q)
+}
+
+/// Ray shooting on one support set: the one LP of [`crate::wrench::closure::ray_shot`] on
+/// the set's groups (laid out once), a failed solve as [`MeasureError::Solver`], the
+/// shot's point of `P` and its dual's bound on a measure, and a count of the LPs solved.
+pub struct RayShooter<'a> {
+    set: &'a SupportSet,
+    groups: Vec<Vec<DVector<f64>>>,
+    lps: usize,
+}
+
+impl<'a> RayShooter<'a> {
+    /// A shooter on `set`'s groups.
+    pub fn new(set: &'a SupportSet) -> Self {
+        RayShooter {
+            set,
+            groups: set.group_points(),
+            lps: 0,
+        }
+    }
+
+    /// The support set shot at.
+    pub fn set(&self) -> &'a SupportSet {
+        self.set
+    }
+
+    /// Ray-shooting LPs solved so far.
+    pub fn lps(&self) -> usize {
+        self.lps
+    }
+
+    /// `max{λ : λ·q ∈ P}` with the LP's forces and dual.
+    pub fn shoot(&mut self, q: &DVector<f64>) -> Result<RayShot, MeasureError> {
+        let refs: Vec<&[DVector<f64>]> = self.groups.iter().map(|g| g.as_slice()).collect();
+        self.lps += 1;
+        crate::wrench::closure::ray_shot(&refs, q).map_err(|e| MeasureError::Solver {
+            routine: "ray-shooting LP",
+            message: e.to_string(),
+        })
+    }
+
+    /// The wrench of a shot's forces after clipping to `f ≥ 0` and scaling each group's
+    /// sum to at most 1: a point of `P` exactly (the forces are feasible for the force
+    /// model), up to the round-off of the sum.
+    pub fn point(&self, shot: &RayShot) -> Vec<f64> {
+        let mut x = vec![0.0; self.set.dim()];
+        let mut k = 0;
+        for g in &self.groups {
+            let f: Vec<f64> = shot.forces[k..k + g.len()]
+                .iter()
+                .map(|&v| if v.is_finite() { v.max(0.0) } else { 0.0 })
+                .collect();
+            k += g.len();
+            let total: f64 = f.iter().sum();
+            let scale = if total > 1.0 { 1.0 / total } else { 1.0 };
+            for (w, fi) in g.iter().zip(&f) {
+                for (r, xr) in x.iter_mut().enumerate() {
+                    *xr += fi * scale * w[r];
+                }
+            }
+        }
+        x
+    }
+
+    /// The upper bound `h_P(y) / h_L(y)` on `ρ_L(P)` from the dual `y` of a shot toward
+    /// `q` ([`RayShot::dual`], signed so that `y·q ≥ 0`), with `h_P` evaluated exactly from
+    /// the points, and `y`; `None` when it bounds nothing.
+    pub fn dual_bound(
+        &self,
+        dual: &[f64],
+        q: &DVector<f64>,
+        target: &Target,
+    ) -> Option<(f64, DVector<f64>)> {
+        let mut y = DVector::from_column_slice(dual);
+        if y.dot(q) < 0.0 {
+            y = -y;
+        }
+        let hl = super::ball::target_support(target, &y);
+        let hp = self.set.support_value(y.as_slice());
+        (hl > 0.0 && hp.is_finite() && hl.is_finite()).then(|| (hp / hl, y))
+    }
 }
 
 #[cfg(test)]

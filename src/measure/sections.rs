@@ -8,7 +8,7 @@
 //! there (the unit ball of `V_j` for `ball` and `ball-k`, the body's nasty polytope for
 //! `nasty`). The *section* `P ∩ V_j` is a polytope of `V_j`; its largest scaling
 //! `σ_j = max{λ : λ·L_j ⊆ P ∩ V_j}` is bracketed in `V_j` from ray-shooting LPs
-//! ([`crate::wrench::closure::ray_shot`]) along directions of `V_j`: the engine
+//! ([`super::polytope::RayShooter`]) along directions of `V_j`: the engine
 //! ([`super::engine`], exact in six dimensions) measures the hull `Y_j` of the projected
 //! ray points, and the rays along the normals of its facets of smallest key
 //! `b / h_{L_j}(a)` (toward the point of `L_j` that maximizes the normal) add points,
@@ -42,12 +42,12 @@
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 
-use super::ball::target_support;
-use super::cross;
+use super::ball::{target_argmax, target_support};
+use super::cross::{self, AxisShots};
 use super::engine::SupportSet;
 use super::engine::{self, FACET_EPS};
+use super::polytope::RayShooter;
 use super::{Bounds, MeasureError, Target, Tolerance};
-use crate::wrench::closure::{self, RayShot};
 
 /// Name of the method in [`Bounds::method`].
 pub const METHOD: &str = "block-sections";
@@ -68,55 +68,18 @@ pub const ASCENT_STEPS: usize = 20;
 /// Seed of the ascent's random starting points.
 const ASCENT_SEED: u64 = 0x5EC7_1045;
 
-/// The part of the target in one block.
-enum BlockTarget {
-    /// The unit ball of the block.
-    Ball,
-    /// A polytope by its vertices, in block coordinates.
-    Vertices(Vec<Vec<f64>>),
-}
-
-impl BlockTarget {
-    /// `h_{L_j}(a)` for `a` in block coordinates.
-    fn support(&self, a: &[f64]) -> f64 {
-        match self {
-            BlockTarget::Ball => dot(a, a).sqrt(),
-            BlockTarget::Vertices(vs) => vs.iter().map(|v| dot(v, a)).fold(0.0, f64::max),
-        }
+/// The part of the target in one block, in block coordinates of size `b`: the unit ball,
+/// or the summand's vertices.
+fn block_target(vertices: Option<&[Vec<f64>]>, b: usize) -> Target {
+    match vertices {
+        None => Target::Ball,
+        Some(vs) => Target::Polytope(
+            vs.iter()
+                .filter(|v| v.len() == b)
+                .map(|v| DVector::from_column_slice(v))
+                .collect(),
+        ),
     }
-
-    /// The target of the engine run on the section's points (block coordinates).
-    fn target(&self, b: usize) -> Target {
-        match self {
-            BlockTarget::Ball => Target::Ball,
-            BlockTarget::Vertices(vs) => Target::Polytope(
-                vs.iter()
-                    .filter(|v| v.len() == b)
-                    .map(|v| DVector::from_column_slice(v))
-                    .collect(),
-            ),
-        }
-    }
-
-    /// The point of `L_j` that maximizes `a` (the direction of the ray that tests the
-    /// facet with normal `a`).
-    fn toward(&self, a: &[f64]) -> Vec<f64> {
-        match self {
-            BlockTarget::Ball => {
-                let n = dot(a, a).sqrt();
-                a.iter().map(|x| x / n).collect()
-            }
-            BlockTarget::Vertices(vs) => vs
-                .iter()
-                .max_by(|p, q| dot(p, a).total_cmp(&dot(q, a)))
-                .cloned()
-                .unwrap_or_default(),
-        }
-    }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// How the blocks' sections combine into a bound on the whole target.
@@ -139,41 +102,6 @@ struct Section {
     eps: f64,
 }
 
-/// Ray shooting on the support set's groups (built once).
-struct Shooter<'a> {
-    set: &'a SupportSet,
-    groups: Vec<Vec<DVector<f64>>>,
-    lps: usize,
-}
-
-impl Shooter<'_> {
-    fn shoot(&mut self, q: &DVector<f64>) -> Result<RayShot, MeasureError> {
-        let refs: Vec<&[DVector<f64>]> = self.groups.iter().map(|g| g.as_slice()).collect();
-        self.lps += 1;
-        closure::ray_shot(&refs, q).map_err(|e| MeasureError::Solver {
-            routine: "ray-shooting LP",
-            message: e.to_string(),
-        })
-    }
-
-    /// `h_P(y) / h_L(y)` for the dual of a shot toward `q` (signed so that `y·q > 0`), or
-    /// `None` when it bounds nothing.
-    fn dual_bound(
-        &self,
-        shot: &RayShot,
-        q: &DVector<f64>,
-        target: &Target,
-    ) -> Option<(f64, DVector<f64>)> {
-        let mut y = DVector::from_column_slice(&shot.dual);
-        if y.dot(q) < 0.0 {
-            y = -y;
-        }
-        let hl = target_support(target, &y);
-        let hp = self.set.support_value(y.as_slice());
-        (hl > 0.0 && hp.is_finite() && hl.is_finite()).then(|| (hp / hl, y))
-    }
-}
-
 /// Certified bounds on `ρ_L(P)` from the block sections (see the module docs), for
 /// `Ball` and `BallPerBody` (every block of size `block`) and for a `PolytopeSum` whose
 /// summands each lie in one block. `None` for other targets, for one block (the section
@@ -184,6 +112,20 @@ pub fn section_bounds(
     target: &Target,
     block: usize,
 ) -> Result<Option<Bounds>, MeasureError> {
+    let mut sh = RayShooter::new(set);
+    let axis = cross::axis_shots(&mut sh)?;
+    section_bounds_from(&mut sh, &axis, target, block)
+}
+
+/// [`section_bounds`] from axis rays already shot on the shooter's set (the bounds count
+/// only the LPs solved here).
+pub fn section_bounds_from(
+    sh: &mut RayShooter,
+    axis: &AxisShots,
+    target: &Target,
+    block: usize,
+) -> Result<Option<Bounds>, MeasureError> {
+    let set = sh.set();
     let d = set.dim();
     let (block, combine, parts) = match target {
         Target::Ball => (block, Combine::Quadratic, None),
@@ -194,67 +136,44 @@ pub fn section_bounds(
         },
         Target::Polytope(_) => return Ok(None),
     };
-    if block == 0 || d % block != 0 || d / block < 2 || set.is_empty() {
+    if block == 0 || d % block != 0 || d / block < 2 || set.is_empty() || axis.reach.len() != d {
         return Ok(None);
     }
     let k = d / block;
-    let blocks: Vec<(usize, BlockTarget)> = match parts {
-        None => (0..k).map(|j| (j, BlockTarget::Ball)).collect(),
+    let blocks: Vec<(usize, Target)> = match parts {
+        None => (0..k).map(|j| (j, block_target(None, block))).collect(),
         Some(p) => p
             .into_iter()
-            .map(|(j, vs)| (j, BlockTarget::Vertices(vs)))
+            .map(|(j, vs)| (j, block_target(Some(&vs), block)))
             .collect(),
     };
-    let mut sh = Shooter {
-        set,
-        groups: set.group_points(),
-        lps: 0,
-    };
+    let lps_before = sh.lps();
     let mut upper = f64::INFINITY;
     let mut best_dir: Option<DVector<f64>> = None;
-    // The axis rays of every block: the sections' first points, and the cross-polytope
-    // that gives the ball radius `s` of the shrink.
-    let mut axis: Vec<Vec<(Vec<f64>, f64)>> = vec![Vec::new(); k];
-    let mut reach = vec![f64::INFINITY; d];
-    let mut delta: f64 = 0.0;
-    for i in 0..d {
-        for sgn in [1.0, -1.0] {
-            let mut q = DVector::zeros(d);
-            q[i] = sgn;
-            let shot = sh.shoot(&q)?;
-            keep(sh.dual_bound(&shot, &q, target), &mut upper, &mut best_dir);
-            let x = cross::point_in_p(&sh.groups, &shot, d);
-            let t = sgn * x[i];
-            let off = x
-                .iter()
-                .enumerate()
-                .filter(|(r, _)| *r != i)
-                .map(|(_, v)| v * v)
-                .sum::<f64>()
-                .sqrt();
-            delta = delta.max(off);
-            reach[i] = reach[i].min(t);
-            let j = i / block;
-            let (y, e) = split(&x, j, block);
-            axis[j].push((y, e));
-        }
+    // The axis rays of every block: the sections' first points; their duals bound the
+    // whole target.
+    let mut axis_points: Vec<Vec<(Vec<f64>, f64)>> = vec![Vec::new(); k];
+    for (n, (x, z)) in axis.points.iter().zip(&axis.duals).enumerate() {
+        let mut q = DVector::zeros(d);
+        q[n / 2] = if n % 2 == 0 { 1.0 } else { -1.0 };
+        keep(sh.dual_bound(z, &q, target), &mut upper, &mut best_dir);
+        let j = n / 2 / block;
+        axis_points[j].push(split(x, j, block));
     }
-    if reach.iter().any(|&m| m.is_nan() || m <= 0.0) {
-        return Ok(None);
-    }
-    let s = 1.0 / reach.iter().map(|m| 1.0 / (m * m)).sum::<f64>().sqrt() - delta;
+    // The ball radius `s` of the shrink.
+    let s = axis.ball_radius();
     if s.is_nan() || s <= 0.0 {
         return Ok(None);
     }
     let mut sections = Vec::with_capacity(blocks.len());
     for (j, bt) in &blocks {
         let sec = section(
-            &mut sh,
+            sh,
             target,
             *j,
             block,
             bt,
-            &axis[*j],
+            &axis_points[*j],
             &mut upper,
             &mut best_dir,
         )?;
@@ -307,12 +226,12 @@ pub fn section_bounds(
         let mut y = start;
         let mut last = f64::INFINITY;
         for _ in 0..ASCENT_STEPS {
-            let z = target_point(target, &y);
+            let z = target_argmax(target, &y);
             if z.norm() == 0.0 || !z.iter().all(|v| v.is_finite()) {
                 break;
             }
             let shot = sh.shoot(&z)?;
-            let Some((v, ny)) = sh.dual_bound(&shot, &z, target) else {
+            let Some((v, ny)) = sh.dual_bound(&shot.dual, &z, target) else {
                 break;
             };
             keep(Some((v, ny.clone())), &mut upper, &mut best_dir);
@@ -323,7 +242,12 @@ pub fn section_bounds(
             y = ny;
         }
     }
-    Ok(Some(Bounds::new(lower, upper, sh.lps, METHOD)))
+    Ok(Some(Bounds::new(
+        lower,
+        upper,
+        sh.lps() - lps_before,
+        METHOD,
+    )))
 }
 
 /// Keeps the smaller upper bound and its direction.
@@ -391,55 +315,21 @@ fn summands_by_block(
     (!out.is_empty()).then_some(out)
 }
 
-/// A point of `L` that maximizes `y` (the next ray of the dual ascent).
-fn target_point(target: &Target, y: &DVector<f64>) -> DVector<f64> {
-    let argmax = |vs: &[DVector<f64>]| -> Option<DVector<f64>> {
-        vs.iter()
-            .max_by(|a, b| a.dot(y).total_cmp(&b.dot(y)))
-            .filter(|v| v.dot(y) > 0.0)
-            .cloned()
-    };
-    match target {
-        Target::Ball => y.normalize(),
-        Target::BallPerBody { block } => {
-            let b = (*block).max(1);
-            let mut z = y.clone();
-            for c in z.as_mut_slice().chunks_mut(b) {
-                let n = dot(c, c).sqrt();
-                if n > 0.0 {
-                    c.iter_mut().for_each(|v| *v /= n);
-                }
-            }
-            z
-        }
-        Target::Polytope(vs) => argmax(vs).unwrap_or_else(|| DVector::zeros(y.len())),
-        Target::PolytopeSum(ls) => {
-            let mut z = DVector::zeros(y.len());
-            for l in ls {
-                if let Some(v) = argmax(l) {
-                    z += v;
-                }
-            }
-            z
-        }
-    }
-}
-
 /// The section of block `j`: grows the hull of projected ray points from the axis points
 /// until the engine's value on it meets the dual bound or the budget ends. `None` when the
 /// hull does not enclose the origin.
 #[allow(clippy::too_many_arguments)]
 fn section(
-    sh: &mut Shooter,
+    sh: &mut RayShooter,
     target: &Target,
     j: usize,
     b: usize,
-    bt: &BlockTarget,
+    bt: &Target,
     axis: &[(Vec<f64>, f64)],
     upper: &mut f64,
     best_dir: &mut Option<DVector<f64>>,
 ) -> Result<Option<Section>, MeasureError> {
-    let d = sh.set.dim();
+    let d = sh.set().dim();
     let mut pts: Vec<DVector<f64>> = axis
         .iter()
         .map(|(y, _)| DVector::from_column_slice(y))
@@ -447,11 +337,10 @@ fn section(
     let mut eps = axis.iter().map(|(_, e)| *e).fold(0.0, f64::max);
     let mut sec_upper = f64::INFINITY;
     let mut queries = 0;
-    let ltarget = bt.target(b);
     loop {
         let (res, normals) = engine::run_collect(
             &SupportSet::hull(&pts),
-            &ltarget,
+            bt,
             &Tolerance::default(),
             None,
             Some((COLLECT_FACTOR, QUERIES_PER_ROUND)),
@@ -477,8 +366,7 @@ fn section(
             if queries >= MAX_SECTION_QUERIES {
                 break;
             }
-            let a = normal.as_slice();
-            let dir = bt.toward(a);
+            let dir = target_argmax(bt, normal);
             let mut q = DVector::zeros(d);
             for (r, v) in dir.iter().enumerate() {
                 q[j * b + r] = *v;
@@ -488,14 +376,14 @@ fn section(
             }
             queries += 1;
             let shot = sh.shoot(&q)?;
-            if let Some((v, y)) = sh.dual_bound(&shot, &q, target) {
+            if let Some((v, y)) = sh.dual_bound(&shot.dual, &q, target) {
                 keep(Some((v, y.clone())), upper, best_dir);
-                let hj = bt.support(&y.as_slice()[j * b..(j + 1) * b]);
+                let hj = target_support(bt, &y.rows(j * b, b).into_owned());
                 if hj > 0.0 {
-                    sec_upper = sec_upper.min(sh.set.support_value(y.as_slice()) / hj);
+                    sec_upper = sec_upper.min(sh.set().support_value(y.as_slice()) / hj);
                 }
             }
-            let x = cross::point_in_p(&sh.groups, &shot, d);
+            let x = sh.point(&shot);
             let (y, e) = split(&x, j, b);
             let y = DVector::from_vec(y);
             // A point no farther along the normal than the hull's support adds nothing.
@@ -518,6 +406,7 @@ fn section(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::measure::testing::random_assembly;
     use crate::measure::Tolerance;
     use rand_chacha::ChaCha8Rng;
 
@@ -561,26 +450,6 @@ mod tests {
             "{ball:?} vs {exact_b}"
         );
         assert!(ball.upper >= exact_b * (1.0 - 1e-9), "{ball:?}");
-    }
-
-    /// Random grasps of `k` bodies with block `b`: contacts on one body or between two
-    /// neighbours (a wrench in two blocks), as in a stacked assembly.
-    fn random_assembly(rng: &mut ChaCha8Rng, k: usize, b: usize, n: usize) -> Vec<DVector<f64>> {
-        (0..n)
-            .map(|i| {
-                let mut w = DVector::zeros(k * b);
-                let j = i % k;
-                for r in 0..b {
-                    w[j * b + r] = rng.random_range(-1.0..1.0);
-                }
-                if j + 1 < k && rng.random_bool(0.5) {
-                    for r in 0..b {
-                        w[(j + 1) * b + r] = -w[j * b + r] * rng.random_range(0.5..1.0);
-                    }
-                }
-                w
-            })
-            .collect()
     }
 
     fn check(set: &SupportSet, target: &Target, b: usize, case: &str) -> bool {
