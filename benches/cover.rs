@@ -130,6 +130,11 @@ fn main() {
         .iter()
         .find_map(|a| a.strip_prefix("seed="))
         .map_or(1, |s| s.parse().expect("seed=<number>"));
+    let oracle = match args.iter().find_map(|a| a.strip_prefix("oracle=")) {
+        None | Some("engine") => cover::OracleKind::Engine,
+        Some("expanding") => cover::OracleKind::Expanding,
+        Some(o) => panic!("oracle=engine|expanding, not {o}"),
+    };
     println!(
         "| space | n | target | cover time s | size | before pruning | quality | rounds (c) | iterations (successful) | greedy time s | greedy size | greedy quality | speed-up |"
     );
@@ -148,7 +153,10 @@ fn main() {
             &cands,
             &CoverMeasure::Ball,
             target,
-            &CoverOptions::with_seed(seed),
+            &CoverOptions {
+                oracle,
+                ..CoverOptions::with_seed(seed)
+            },
         )
         .expect("valid request");
         let t_cover = t0.elapsed().as_secs_f64();

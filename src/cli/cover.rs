@@ -37,9 +37,10 @@ pub struct Args {
     /// A load wrench for `--measure task` (comma-separated, d numbers; repeat for more).
     #[arg(long = "load")]
     loads: Vec<String>,
-    /// FIND BAD FACET implementation: expanding (default), engine (the measures module's
-    /// engine) or lp-ray (one LP per vertex of L; polytope measures).
-    #[arg(long, default_value = "expanding")]
+    /// FIND BAD FACET implementation: engine (default; the measures module's engine),
+    /// expanding (the cover module's expanding polytope) or lp-ray (one LP per vertex of
+    /// L; polytope measures).
+    #[arg(long, default_value = "engine")]
     oracle: String,
     /// Seed of the random generator.
     #[arg(long, default_value_t = 0)]
@@ -113,7 +114,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         "lp-ray" => OracleKind::LpRay,
         other => {
             return Err(Error::Usage(format!(
-                "unknown oracle {other:?}: use expanding, engine or lp-ray"
+                "unknown oracle {other:?}: use engine, expanding or lp-ray"
             )))
         }
     };

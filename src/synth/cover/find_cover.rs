@@ -469,19 +469,17 @@ pub fn prune(
     start: &[usize],
     target: f64,
 ) -> Vec<usize> {
-    let covers = |set: &[usize]| -> Option<Vec<usize>> {
+    // Does `set` cover, the candidates `removed` just taken out of it?
+    let covers_without = |set: &[usize], removed: &[usize]| -> Option<Vec<usize>> {
         let pts = cands.points_of(set);
         let owners = cands.owners_of(set);
-        match oracle.find_bad_facet(&pts, Some(target)) {
-            OracleAnswer::Covered { support, .. } => {
-                let mut v: Vec<usize> = support.iter().map(|&i| owners[i]).collect();
-                v.sort_unstable();
-                v.dedup();
-                Some(v)
-            }
-            OracleAnswer::Bad { .. } => None,
-        }
+        let support = oracle.covers_without(&pts, &cands.points_of(removed), target)?;
+        let mut v: Vec<usize> = support.iter().map(|&i| owners[i]).collect();
+        v.sort_unstable();
+        v.dedup();
+        Some(v)
     };
+    let covers = |set: &[usize]| covers_without(set, &[]);
     let mut set: Vec<usize> = start.to_vec();
     set.sort_unstable();
     set.dedup();
@@ -497,7 +495,7 @@ pub fn prune(
                 continue;
             }
             let rest: Vec<usize> = set.iter().copied().filter(|&j| j != i).collect();
-            if let Some(cert) = covers(&rest) {
+            if let Some(cert) = covers_without(&rest, &[i]) {
                 *set = cert;
                 dropped = true;
             }

@@ -236,9 +236,13 @@ impl CoverMeasure {
 #[serde(rename_all = "kebab-case")]
 pub enum OracleKind {
     /// Expanding polytope on `conv R` (every measure; no hull of `R`), this module's own.
-    #[default]
     Expanding,
-    /// The measures module's engine with its early stop (every measure).
+    /// The measures module's engine with its early stop and certified refutations
+    /// (every measure; the default: on the covers of `benches/cover.rs` at n = 10³,
+    /// 0.15 s against the expanding oracle's 0.22 s in ℝ⁶ and, in ℝ¹², it is the one
+    /// whose all-candidates quality is exact — the expanding oracle's is a
+    /// budget-capped lower bound there).
+    #[default]
     Engine,
     /// One ray-shooting LP per vertex of `L` (polytope measures only; §4.3).
     LpRay,
@@ -261,7 +265,7 @@ impl Default for CoverOptions {
     fn default() -> Self {
         CoverOptions {
             seed: 0,
-            oracle: OracleKind::Expanding,
+            oracle: OracleKind::default(),
             k: K_THESIS,
             prune: true,
         }
@@ -348,12 +352,12 @@ pub struct CoverResult {
     pub seed: u64,
 }
 
-/// `ρ_L(conv C)` for the candidates `indices`, computed from scratch with the expanding
-/// oracle (exact: the confirmed nearest facet). Non-closure gives a value ≤ 0; the result
-/// is always finite (clamped to ±1e300).
+/// `ρ_L(conv C)` for the candidates `indices`, computed from scratch with the engine
+/// (exact: the confirmed nearest facet). Non-closure gives a value ≤ 0; the result is
+/// always finite (clamped to ±1e300).
 pub fn quality(cands: &Candidates, indices: &[usize], gauge: &Gauge) -> f64 {
     let pts = cands.points_of(indices);
-    finite(ExpandingOracle::new(gauge.clone()).quality(&pts))
+    finite(EngineOracle::new(gauge.clone()).quality(&pts))
 }
 
 /// Clamps ±∞ to ±1e300 (JSON has no infinities).

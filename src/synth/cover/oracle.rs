@@ -132,7 +132,46 @@ pub trait BadFacetOracle: Sync {
     fn quality(&self, points: &[&DVector<f64>]) -> f64 {
         self.find_bad_facet(points, None).quality()
     }
+    /// A quick refutation of `threshold·L ⊆ conv({0} ∪ R)`: a supporting halfspace of it
+    /// whose key is below `threshold`, found from rays toward `toward` (the points just
+    /// removed from `R` by a prune: the hull shrinks there), or `None` when the rays prove
+    /// nothing — then [`Self::find_bad_facet`] answers. An answer is certified, so it is
+    /// the one `find_bad_facet` would give up to the facet; the default proves nothing.
+    fn refute(
+        &self,
+        points: &[&DVector<f64>],
+        toward: &[&DVector<f64>],
+        threshold: f64,
+    ) -> Option<BadFacet> {
+        let _ = (points, toward, threshold);
+        None
+    }
+    /// Does `conv({0} ∪ R)` hold `threshold·L`? [`Self::refute`] first, then
+    /// [`Self::find_bad_facet`]; the support of a cover as in [`OracleAnswer::Covered`].
+    fn covers_without(
+        &self,
+        points: &[&DVector<f64>],
+        removed: &[&DVector<f64>],
+        threshold: f64,
+    ) -> Option<Vec<usize>> {
+        if self.refute(points, removed, threshold).is_some() {
+            return None;
+        }
+        match self.find_bad_facet(points, Some(threshold)) {
+            OracleAnswer::Covered { support, .. } => Some(support),
+            OracleAnswer::Bad { .. } => None,
+        }
+    }
 }
+
+/// Ray-shooting LPs per removed point in [`EngineOracle`]'s [`BadFacetOracle::refute`]
+/// (the ray toward the point, then toward the points of `L` maximizing each dual found).
+pub const REFUTE_STEPS: usize = 3;
+
+/// Removed points whose rays [`EngineOracle`]'s [`BadFacetOracle::refute`] tries (the
+/// first ones; on the 2-part plan of `benches/fixture.rs` 115 of its 126 refutations came
+/// from the first five of a member's 45 wrenches).
+pub const REFUTE_RAYS: usize = 5;
 
 /// The expanding-polytope FIND BAD FACET (see the module docs); works for every [`Gauge`].
 #[derive(Debug, Clone, PartialEq)]
@@ -720,6 +759,57 @@ impl Gauge {
 }
 
 impl BadFacetOracle for EngineOracle {
+    /// Rays toward the target's points that maximize each removed point (for the ball, the
+    /// point's direction), each followed by up to [`REFUTE_STEPS`] − 1 steps of the dual
+    /// ascent of [`crate::measure::sections`]: a dual `y` with `h_R(y)/h_L(y) < threshold`,
+    /// `h_R` evaluated exactly, refutes. A failed LP proves nothing (the engine answers).
+    fn refute(
+        &self,
+        points: &[&DVector<f64>],
+        toward: &[&DVector<f64>],
+        threshold: f64,
+    ) -> Option<BadFacet> {
+        use crate::measure::ball::target_argmax;
+        use crate::measure::{engine::SupportSet, polytope::RayShooter};
+        let d = points.first()?.len();
+        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
+        let set = SupportSet::hull(&owned);
+        let target = self.gauge.to_target();
+        let mut sh = RayShooter::new(&set);
+        for w in toward.iter().filter(|w| w.len() == d).take(REFUTE_RAYS) {
+            let mut z = target_argmax(&target, w);
+            let mut last = f64::INFINITY;
+            for _ in 0..REFUTE_STEPS {
+                if !(z.norm() > 0.0 && z.iter().all(|v| v.is_finite())) {
+                    break;
+                }
+                let Ok(shot) = sh.shoot(&z) else {
+                    return None;
+                };
+                let Some((v, y)) = sh.dual_bound(&shot.dual, &z, &target) else {
+                    break;
+                };
+                if v < threshold {
+                    let normal = &y / y.norm();
+                    let offset = set.support_value(normal.as_slice());
+                    return Some(BadFacet {
+                        key: self.gauge.key(&normal, offset),
+                        normal,
+                        offset,
+                        confirmed: false,
+                        lower: 0.0,
+                    });
+                }
+                if v >= last * (1.0 - 1e-9) {
+                    break;
+                }
+                last = v;
+                z = target_argmax(&target, &y);
+            }
+        }
+        None
+    }
+
     fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
         use crate::measure::{engine, engine::SupportSet};
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
@@ -928,6 +1018,67 @@ mod tests {
                 other => panic!("expected a bad facet, got {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn refutations_are_certified_and_agree_with_the_engine() {
+        // As in a prune: remove one of the farthest points (a vertex of the hull) from a
+        // random set in ℝ⁶ or ℝ¹² (ball and ball-k) and ask whether the rest still holds
+        // a threshold near the whole set's value. Every refutation is a supporting
+        // halfspace of the rest with key below the threshold, the exact value of the rest
+        // is below it too, and the combined answer is the engine's.
+        let (mut refuted, mut possible) = (0, 0);
+        for (d, n, seed, gauge) in [
+            (6, 40, 31, Gauge::Ball),
+            (6, 40, 32, Gauge::BallPerBody { block: 3 }),
+            (12, 40, 33, Gauge::Ball),
+            (12, 40, 34, Gauge::BallPerBody { block: 6 }),
+        ] {
+            let pts = random_points(n, d, seed);
+            let o = EngineOracle::new(gauge.clone());
+            let all: Vec<&DVector<f64>> = pts.iter().collect();
+            let rho_all = o.quality(&all);
+            let mut by_norm: Vec<usize> = (0..n).collect();
+            by_norm.sort_by(|&a, &b| pts[b].norm().total_cmp(&pts[a].norm()));
+            for &removed in &by_norm[..6] {
+                let rest: Vec<&DVector<f64>> = pts
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != removed)
+                    .map(|(_, p)| p)
+                    .collect();
+                let rho = o.quality(&rest);
+                for f in [0.9, 0.99, 1.0] {
+                    let t = f * rho_all;
+                    if rho < t {
+                        possible += 1;
+                    }
+                    if let Some(facet) = o.refute(&rest, &[&pts[removed]], t) {
+                        refuted += 1;
+                        assert!(
+                            facet.key < t && rho < t,
+                            "{d} {gauge:?}: {facet:?} {rho} {t}"
+                        );
+                        assert!((facet.normal.norm() - 1.0).abs() < 1e-9);
+                        for p in &rest {
+                            assert!(facet.normal.dot(p) <= facet.offset + 1e-12);
+                        }
+                    }
+                    let quick = o.covers_without(&rest, &[&pts[removed]], t).is_some();
+                    let full = matches!(
+                        o.find_bad_facet(&rest, Some(t)),
+                        OracleAnswer::Covered { .. }
+                    );
+                    assert_eq!(quick, full, "{d} {gauge:?} {f}");
+                }
+            }
+        }
+        // Measured: 9 of the 19 thresholds the rest misses are refuted by the rays (the
+        // others go to the engine).
+        assert!(
+            possible > 0 && 3 * refuted >= possible,
+            "{refuted} of {possible}"
+        );
     }
 
     #[test]
