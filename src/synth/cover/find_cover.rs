@@ -414,7 +414,9 @@ pub fn optimal_cover(
 }
 
 /// MaxScale with pruning: see [`super::max_scale`]. Qualities are `oracle`'s, as in
-/// [`optimal_cover`].
+/// [`optimal_cover`]. When the round's sample size `4cd ln c` reaches `n` (small pools:
+/// 54 candidates in ℝ¹² for six elements), the cover is `U` itself, the best scale any
+/// sample can have, and FIND COVER's iterations are skipped; pruning does the choosing.
 pub fn max_scale_cover(
     cands: &Candidates,
     _gauge: &Gauge,
@@ -424,8 +426,30 @@ pub fn max_scale_cover(
 ) -> Result<CoverResult, CoverError> {
     let all: Vec<usize> = (0..cands.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let out = find_cover(cands, oracle, size, Mode::MaxScale, opts, &mut rng);
     let q_all = finite(oracle.quality(&cands.points_of(&all)));
+    let s = size_bound(size.max(2), cands.dim).max(1.0);
+    let out = if s >= cands.len() as f64 {
+        // The round's samples have `s ≥ n` candidates: `U` itself is an admissible sample,
+        // and none scales better (`conv R ⊆ conv U`), so the round is not run.
+        FindCoverOutcome {
+            cover: Some(all.clone()),
+            scale: q_all,
+            certificate: all.clone(),
+            report: RoundReport {
+                c: size,
+                sample_size: s,
+                limit: 0,
+                iterations: 0,
+                successful_iterations: 0,
+                found: true,
+                failed_early: false,
+            },
+            weights: vec![1.0; cands.len()],
+            sample_size: s,
+        }
+    } else {
+        find_cover(cands, oracle, size, Mode::MaxScale, opts, &mut rng)
+    };
     let mut result = CoverResult {
         found: false,
         indices: vec![],
@@ -445,7 +469,11 @@ pub fn max_scale_cover(
     };
     let pools = refine_pools(&out, &cover, &mut rng);
     result.found = out.scale > 0.0;
-    result.quality_before_pruning = finite(oracle.quality(&cands.points_of(&cover)));
+    result.quality_before_pruning = if cover.len() == all.len() {
+        q_all
+    } else {
+        finite(oracle.quality(&cands.points_of(&cover)))
+    };
     let keep =
         result.quality_before_pruning - QUALITY_SLACK * (1.0 + result.quality_before_pruning.abs());
     result.indices = if opts.prune && result.found {
