@@ -146,7 +146,7 @@ fn main() {
             two_bodies(n, 1)
         };
         let all: Vec<usize> = (0..cands.len()).collect();
-        let rho_u = cover::quality(&cands, &all, &Gauge::Ball);
+        let rho_u = cover::quality(&cands, &all, &Gauge::Ball).expect("the engine does not fail");
         let target = 0.5 * rho_u;
         let t0 = Instant::now();
         let r = cover::min_cover(
@@ -160,7 +160,9 @@ fn main() {
         )
         .expect("valid request");
         let t_cover = t0.elapsed().as_secs_f64();
-        let q = recheck_quality(&cands.points_of(&r.indices), &Gauge::Ball, Some(target)).0;
+        let q = recheck_quality(&cands.points_of(&r.indices), &Gauge::Ball, Some(target))
+            .expect("the ball needs no LP")
+            .0;
         let greedy_max = if greedy_all {
             usize::MAX
         } else if space == "r6" {
@@ -171,9 +173,12 @@ fn main() {
         let (tg, gs, gq) = if n <= greedy_max && !ours_only {
             let o = ExpandingOracle::new(Gauge::Ball);
             let t1 = Instant::now();
-            let g = greedy_cover(&cands, &o, Some(target), None);
+            let g = greedy_cover(&cands, &o, Some(target), None)
+                .expect("the expanding oracle does not fail");
             let tg = t1.elapsed().as_secs_f64();
-            let gq = recheck_quality(&cands.points_of(&g.indices), &Gauge::Ball, Some(target)).0;
+            let gq = recheck_quality(&cands.points_of(&g.indices), &Gauge::Ball, Some(target))
+                .expect("the ball needs no LP")
+                .0;
             (
                 format!("{tg:.2}"),
                 g.indices.len().to_string(),

@@ -123,7 +123,12 @@ pub fn run(args: Args) -> Result<Outcome> {
         oracle,
         ..CoverOptions::default()
     };
-    let usage = |e: cover::CoverError| Error::Usage(format!("{file}: {e}"));
+    // Bad candidates or parameters are the input's fault (exit 2); a failed solver is not
+    // (exit 3).
+    let usage = |e: cover::CoverError| match e {
+        cover::CoverError::Oracle(f) => Error::from(f),
+        e => Error::Usage(format!("{file}: {e}")),
+    };
     let (mode, res): (&str, CoverResult) = match (args.quality, args.size) {
         (Some(q), None) => (
             "min-cover",
@@ -142,7 +147,8 @@ pub fn run(args: Args) -> Result<Outcome> {
     // Recompute the quality of the returned cover from scratch with the measures module.
     let gauge = measure.gauge(&cands).map_err(usage)?;
     let (quality, quality_exact) = if res.found {
-        let (q, exact) = recheck_quality(&cands.points_of(&res.indices), &gauge, Some(res.quality));
+        let (q, exact) =
+            recheck_quality(&cands.points_of(&res.indices), &gauge, Some(res.quality))?;
         (cover::finite(q), exact)
     } else {
         (0.0, true)
@@ -153,7 +159,7 @@ pub fn run(args: Args) -> Result<Outcome> {
                 &cands.points_of(&res.indices_before_pruning),
                 &gauge,
                 Some(res.quality_before_pruning),
-            )
+            )?
             .0,
         )
     } else {

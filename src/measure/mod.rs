@@ -46,7 +46,7 @@ mod named;
 pub mod polytope;
 pub mod sections;
 #[cfg(test)]
-mod testing;
+pub(crate) mod testing;
 
 use nalgebra::DVector;
 

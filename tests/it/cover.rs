@@ -3,6 +3,7 @@
 use clampwise::measure::{largest_scale_points, Tolerance};
 use clampwise::part::primitive::cuboid;
 use clampwise::synth::cover::faces::{contact_candidates, sample_boundary};
+use clampwise::synth::cover::find_cover::{find_cover, Mode};
 use clampwise::synth::cover::{
     self, exhaustive_max_scale, exhaustive_min_cover, greedy_cover,
     oracle::Gauge,
@@ -19,7 +20,7 @@ use crate::common::{clampwise, stderr, stdout};
 /// `ρ_L` recomputed from scratch by the measures module's engine (not the cover code).
 fn recheck(c: &Candidates, idx: &[usize], gauge: &Gauge) -> f64 {
     if matches!(gauge, Gauge::Polytope(_)) {
-        return measure_quality(&c.points_of(idx), gauge);
+        return measure_quality(&c.points_of(idx), gauge).unwrap();
     }
     let pts: Vec<DVector<f64>> = c.points_of(idx).into_iter().cloned().collect();
     largest_scale_points(&pts, &gauge.to_target(), &Tolerance::default())
@@ -92,7 +93,9 @@ fn min_cover_stays_within_4cdlnc_of_the_exhaustive_optimum() {
             }
             let target = 0.7 * rho_u;
             let o = ExpandingOracle::new(Gauge::Ball);
-            let star = exhaustive_min_cover(&cands, &o, target).expect("U covers");
+            let star = exhaustive_min_cover(&cands, &o, target)
+                .unwrap()
+                .expect("U covers");
             let c_star = star.len();
             assert!(recheck(&cands, &star, &Gauge::Ball) >= target * (1.0 - 1e-9));
             for seed in 0..3 {
@@ -144,7 +147,7 @@ fn max_scale_reaches_the_exhaustive_optimum_of_seven_fingers_on_a_cube() {
         .find_map(|s| {
             let c = cube_points(14, 500 + s);
             let o = ExpandingOracle::new(Gauge::Ball);
-            let (set, q) = exhaustive_max_scale(&c, &o, 7)?;
+            let (set, q) = exhaustive_max_scale(&c, &o, 7).unwrap()?;
             (q > 1e-6).then_some((c, (set, q)))
         })
         .expect("a sample of 14 cube points with a closure 7-subset");
@@ -169,17 +172,26 @@ fn max_scale_reaches_the_exhaustive_optimum_of_seven_fingers_on_a_cube() {
 
 #[test]
 fn max_scale_with_real_sampling_reaches_rho_star_in_r3() {
-    // n = 60 unit vectors in ℝ³, c = 4: s = 4cd ln c ≈ 66.5, so samples are proper subsets
-    // once weights concentrate; Lemma 4.2.4 guarantees ρ*(4) within I successful iterations.
+    // n = 60 unit vectors in ℝ³, c = 4: s = 4cd ln c ≈ 66.5, so FIND COVER's samples are
+    // proper subsets (E|R| ≈ 40 at uniform weights); Lemma 4.2.4 guarantees ρ*(4) within I
+    // successful iterations. `max_scale` itself takes U here (s ≥ n: no sample scales
+    // better), so the round is run directly.
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let pts: Vec<DVector<f64>> = (0..60)
         .map(|_| DVector::from_fn(3, |_, _| rng.random_range(-1.0..1.0)).normalize())
         .collect();
     let cands = Candidates::from_points(3, pts).unwrap();
     let o = ExpandingOracle::new(Gauge::Ball);
-    let (_, rho_star) = exhaustive_max_scale(&cands, &o, 4).unwrap();
+    let (_, rho_star) = exhaustive_max_scale(&cands, &o, 4).unwrap().unwrap();
     assert!(rho_star > 0.0);
     for seed in 0..2 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let opts = CoverOptions::with_seed(seed);
+        let out = find_cover(&cands, &o, 4, Mode::MaxScale, &opts, &mut rng).unwrap();
+        let best = out.cover.expect("MaxScale keeps its best sample");
+        assert!(best.len() < cands.len(), "a proper subset: {}", best.len());
+        let q = recheck(&cands, &best, &Gauge::Ball);
+        assert!(q >= rho_star - 1e-9, "best sample {q} < {rho_star}");
         let r = cover::max_scale(
             &cands,
             &CoverMeasure::Ball,
@@ -208,7 +220,7 @@ fn greedy_baseline_and_randomized_cover_both_reach_the_target() {
     assert!(rho_u > 0.0);
     let target = 0.6 * rho_u;
     let o = ExpandingOracle::new(Gauge::Ball);
-    let g = greedy_cover(&cands, &o, Some(target), None);
+    let g = greedy_cover(&cands, &o, Some(target), None).unwrap();
     assert!(g.reached);
     assert!(recheck(&cands, &g.indices, &Gauge::Ball) >= target * (1.0 - 1e-9));
     assert!(g.seed_size >= 1 && g.seed_size <= g.order.len());
@@ -283,11 +295,11 @@ fn two_bodies_in_r12_with_ball_k() {
         let gauge = measure.gauge(&cands).unwrap();
         // Exact values in ℝ¹² are expensive: the cover code's certified lower bound for U,
         // and the measures engine's early stop to certify the cover.
-        let rho_u = cover::quality(&cands, &all, &gauge);
+        let rho_u = cover::quality(&cands, &all, &gauge).unwrap();
         assert!(rho_u > 0.0);
         let target = 0.5 * rho_u;
         let r = cover::min_cover(&cands, &measure, target, &CoverOptions::with_seed(3)).unwrap();
-        let (q, _) = recheck_quality(&cands.points_of(&r.indices), &gauge, Some(target));
+        let (q, _) = recheck_quality(&cands.points_of(&r.indices), &gauge, Some(target)).unwrap();
         assert!(q >= target * (1.0 - 1e-9), "{q} < {target}");
         // A frictional candidate is never split: each index is a whole contact.
         assert!(r.indices.iter().all(|&i| i < 24));
@@ -459,7 +471,8 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
             c,
             None,
             &CoverOptions::with_seed(seed),
-        );
+        )
+        .unwrap();
         face_secs += t0.elapsed().as_secs_f64();
         assert!(f.found, "{f:?}");
         eprintln!(
@@ -508,7 +521,7 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        let q = measure_quality(&refs, &Gauge::Ball);
+        let q = measure_quality(&refs, &Gauge::Ball).unwrap();
         assert!((q - f.quality).abs() < 1e-7, "{q} vs {}", f.quality);
         face_q.push(q);
         // The fixed sample: as many boundary points as the part has triangles × 4.

@@ -20,7 +20,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::oracle::{BadFacet, BadFacetOracle, OracleAnswer};
+use super::oracle::{BadFacet, BadFacetOracle, OracleAnswer, OracleResult};
 use super::Candidates;
 
 /// A nearest-facet key above this counts as force closure in the greedy seed.
@@ -57,7 +57,7 @@ pub fn greedy_cover(
     oracle: &dyn BadFacetOracle,
     target: Option<f64>,
     max_size: Option<usize>,
-) -> GreedyResult {
+) -> OracleResult<GreedyResult> {
     greedy_cover_shortlist(cands, oracle, target, max_size, None)
 }
 
@@ -73,7 +73,7 @@ pub fn greedy_cover_shortlist(
     target: Option<f64>,
     max_size: Option<usize>,
     shortlist: Option<usize>,
-) -> GreedyResult {
+) -> OracleResult<GreedyResult> {
     let n = cands.len();
     let mut chosen = vec![false; n];
     let mut order: Vec<usize> = Vec::new();
@@ -91,7 +91,7 @@ pub fn greedy_cover_shortlist(
     }
     order.push(first);
     chosen[first] = true;
-    let mut answer = oracle.find_bad_facet(&cands.points_of(&order), None);
+    let mut answer = oracle.find_bad_facet(&cands.points_of(&order), None)?;
     evaluations += 1;
     let mut seed_size = 1;
     while let OracleAnswer::Bad { facet, .. } = &answer {
@@ -121,7 +121,7 @@ pub fn greedy_cover_shortlist(
         order.push(i);
         chosen[i] = true;
         seed_size += 1;
-        answer = oracle.find_bad_facet(&cands.points_of(&order), None);
+        answer = oracle.find_bad_facet(&cands.points_of(&order), None)?;
         evaluations += 1;
     }
     // Greedy growth.
@@ -154,9 +154,9 @@ pub fn greedy_cover_shortlist(
             .map(|&i| {
                 let mut set = order.clone();
                 set.push(i);
-                (oracle.quality(&cands.points_of(&set)), i)
+                Ok((oracle.quality(&cands.points_of(&set))?, i))
             })
-            .collect();
+            .collect::<OracleResult<_>>()?;
         let Some(&(bq, bi)) = scored
             .iter()
             .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
@@ -168,13 +168,13 @@ pub fn greedy_cover_shortlist(
         }
         order.push(bi);
         chosen[bi] = true;
-        answer = oracle.find_bad_facet(&cands.points_of(&order), None);
+        answer = oracle.find_bad_facet(&cands.points_of(&order), None)?;
         evaluations += 1;
     }
     let quality = super::finite(answer.quality());
     let mut indices = order.clone();
     indices.sort_unstable();
-    GreedyResult {
+    Ok(GreedyResult {
         reached: match target {
             Some(t) => quality >= t,
             None => order.len() >= size_cap,
@@ -184,19 +184,23 @@ pub fn greedy_cover_shortlist(
         seed_size,
         quality,
         evaluations,
-    }
+    })
 }
 
-/// Calls `f` on every `k`-subset of `0..n` in lexicographic order until it returns true;
-/// returns that subset.
-fn first_subset(n: usize, k: usize, mut f: impl FnMut(&[usize]) -> bool) -> Option<Vec<usize>> {
+/// Calls `f` on every `k`-subset of `0..n` in lexicographic order until it returns true
+/// (or fails); returns that subset.
+fn first_subset<E>(
+    n: usize,
+    k: usize,
+    mut f: impl FnMut(&[usize]) -> Result<bool, E>,
+) -> Result<Option<Vec<usize>>, E> {
     if k > n {
-        return None;
+        return Ok(None);
     }
     let mut idx: Vec<usize> = (0..k).collect();
     loop {
-        if f(&idx) {
-            return Some(idx);
+        if f(&idx)? {
+            return Ok(Some(idx));
         }
         // Next combination: the rightmost index that can still move.
         let mut i = k;
@@ -204,7 +208,7 @@ fn first_subset(n: usize, k: usize, mut f: impl FnMut(&[usize]) -> bool) -> Opti
             i -= 1;
         }
         if i == 0 {
-            return None;
+            return Ok(None);
         }
         idx[i - 1] += 1;
         for j in i..k {
@@ -219,20 +223,20 @@ pub fn exhaustive_min_cover(
     cands: &Candidates,
     oracle: &dyn BadFacetOracle,
     target: f64,
-) -> Option<Vec<usize>> {
+) -> OracleResult<Option<Vec<usize>>> {
     let n = cands.len();
     for k in 1..=n {
         let hit = first_subset(n, k, |s| {
-            matches!(
-                oracle.find_bad_facet(&cands.points_of(s), Some(target)),
+            Ok(matches!(
+                oracle.find_bad_facet(&cands.points_of(s), Some(target))?,
                 OracleAnswer::Covered { .. }
-            )
-        });
+            ))
+        })?;
         if hit.is_some() {
-            return hit;
+            return Ok(hit);
         }
     }
-    None
+    Ok(None)
 }
 
 /// The exhaustive MaxScale optimum `ρ*(size)`: the best subset of exactly `size`
@@ -241,16 +245,16 @@ pub fn exhaustive_max_scale(
     cands: &Candidates,
     oracle: &dyn BadFacetOracle,
     size: usize,
-) -> Option<(Vec<usize>, f64)> {
+) -> OracleResult<Option<(Vec<usize>, f64)>> {
     let mut best: Option<(Vec<usize>, f64)> = None;
     first_subset(cands.len(), size, |s| {
-        let q = oracle.quality(&cands.points_of(s));
+        let q = oracle.quality(&cands.points_of(s))?;
         if best.as_ref().is_none_or(|b| q > b.1) {
             best = Some((s.to_vec(), q));
         }
-        false
-    });
-    best
+        Ok(false)
+    })?;
+    Ok(best)
 }
 
 #[cfg(test)]
@@ -260,10 +264,11 @@ mod tests {
     #[test]
     fn subsets_are_enumerated_in_order() {
         let mut seen = Vec::new();
-        first_subset(4, 2, |s| {
+        first_subset::<()>(4, 2, |s| {
             seen.push(s.to_vec());
-            false
-        });
+            Ok(false)
+        })
+        .unwrap();
         assert_eq!(
             seen,
             vec![
@@ -276,10 +281,11 @@ mod tests {
             ]
         );
         let mut count = 0;
-        first_subset(5, 5, |_| {
+        first_subset::<()>(5, 5, |_| {
             count += 1;
-            false
-        });
+            Ok(false)
+        })
+        .unwrap();
         assert_eq!(count, 1);
     }
 }

@@ -39,7 +39,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::find_cover::prune;
-use super::oracle::{BadFacetOracle, OracleAnswer, SEE_TOL};
+use super::oracle::{BadFacetOracle, OracleAnswer, OracleResult, SEE_TOL};
 use super::{quality, size_bound, Candidates, CoverError, CoverOptions, Gauge};
 use crate::part::mesh::TriMesh;
 use crate::wrench::{BodyFrame, Contact, ContactModel, FrictionOptions, Space, WrenchSystem};
@@ -310,7 +310,7 @@ pub fn face_cover(
     c: usize,
     target: Option<f64>,
     opts: &CoverOptions,
-) -> FaceCoverResult {
+) -> OracleResult<FaceCoverResult> {
     let k = opts.k;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     let d = 6;
@@ -349,7 +349,7 @@ pub fn face_cover(
         }
         let pts: Vec<DVector<f64>> = chosen.iter().map(|(p, n)| wrench(p, n)).collect();
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        let facet = match oracle.find_bad_facet(&refs, target) {
+        let facet = match oracle.find_bad_facet(&refs, target)? {
             OracleAnswer::Covered { .. } => {
                 best = Some((f64::INFINITY, chosen));
                 break;
@@ -426,7 +426,7 @@ pub fn face_cover(
     }
     let n_regions = regions.len();
     let Some((_, contacts)) = best else {
-        return FaceCoverResult {
+        return Ok(FaceCoverResult {
             found: false,
             contacts: vec![],
             size_before_pruning: 0,
@@ -434,7 +434,7 @@ pub fn face_cover(
             iterations,
             successful_iterations: successful,
             regions: n_regions,
-        };
+        });
     };
     // Prune as candidates.
     let cands = Candidates::new(
@@ -442,7 +442,7 @@ pub fn face_cover(
         contacts.iter().map(|(p, n)| vec![wrench(p, n)]).collect(),
     );
     let Ok(cands) = cands else {
-        return FaceCoverResult {
+        return Ok(FaceCoverResult {
             found: false,
             contacts: vec![],
             size_before_pruning: 0,
@@ -450,22 +450,22 @@ pub fn face_cover(
             iterations,
             successful_iterations: successful,
             regions: n_regions,
-        };
+        });
     };
     let all: Vec<usize> = (0..cands.len()).collect();
-    let q_all = quality(&cands, &all, gauge);
+    let q_all = quality(&cands, &all, gauge)?;
     let keep = match target {
         Some(t) => t,
         None => q_all - super::QUALITY_SLACK * (1.0 + q_all.abs()),
     };
     let found = q_all >= keep && q_all > 0.0;
     let kept = if found {
-        prune(&cands, oracle, &all, keep)
+        prune(&cands, oracle, &all, keep)?
     } else {
         all
     };
-    let q = quality(&cands, &kept, gauge);
-    FaceCoverResult {
+    let q = quality(&cands, &kept, gauge)?;
+    Ok(FaceCoverResult {
         found,
         size_before_pruning: contacts.len(),
         contacts: kept
@@ -479,7 +479,7 @@ pub fn face_cover(
         iterations,
         successful_iterations: successful,
         regions: n_regions,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -526,7 +526,8 @@ mod tests {
             7,
             None,
             &CoverOptions::with_seed(1),
-        );
+        )
+        .expect("the expanding oracle does not fail");
         assert!(r.found && r.quality > 0.0, "{r:?}");
         assert!(r.contacts.len() >= 7);
     }

@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::oracle::{
-    BadFacet, BadFacetOracle, Gauge, OracleAnswer, EXACT_RECHECK_MAX_DIM, SEE_TOL,
+    BadFacet, BadFacetOracle, Gauge, OracleAnswer, OracleResult, EXACT_RECHECK_MAX_DIM, SEE_TOL,
 };
 use super::{
     finite, size_bound, Candidates, CoverError, CoverOptions, CoverResult, RoundReport,
@@ -104,11 +104,11 @@ pub fn polish(
     start: &[usize],
     pools: &[Vec<usize>],
     target: f64,
-) -> Vec<usize> {
-    let pruned = prune(cands, oracle, start, target);
+) -> OracleResult<Vec<usize>> {
+    let pruned = prune(cands, oracle, start, target)?;
     let mut best = pruned.clone();
     for pool in pools {
-        let r = refine(cands, oracle, pool, target, pruned.clone());
+        let r = refine(cands, oracle, pool, target, pruned.clone())?;
         if r.len() < best.len() {
             best = r;
         }
@@ -160,7 +160,7 @@ pub fn find_cover(
     mode: Mode,
     opts: &CoverOptions,
     rng: &mut ChaCha8Rng,
-) -> FindCoverOutcome {
+) -> OracleResult<FindCoverOutcome> {
     let n = cands.len();
     let d = cands.dim;
     let s = size_bound(c.max(2), d).max(1.0);
@@ -200,7 +200,7 @@ pub fn find_cover(
         let answer = match &last {
             Some((lr, la)) if *lr == r => la.clone(),
             _ => {
-                let a = oracle.find_bad_facet(&pts, threshold);
+                let a = oracle.find_bad_facet(&pts, threshold)?;
                 last = Some((r.clone(), a.clone()));
                 a
             }
@@ -214,14 +214,14 @@ pub fn find_cover(
         let facet = match answer {
             OracleAnswer::Covered { lower, support } => {
                 report.found = true;
-                return FindCoverOutcome {
+                return Ok(FindCoverOutcome {
                     certificate: certificate(&support),
                     cover: Some(r),
                     scale: lower,
                     report,
                     weights: w,
                     sample_size: s,
-                };
+                });
             }
             OracleAnswer::Bad { facet, support } => {
                 if mode == Mode::MaxScale
@@ -269,7 +269,7 @@ pub fn find_cover(
             }
         }
     }
-    match best {
+    Ok(match best {
         Some((scale, cover, certificate)) if mode == Mode::MaxScale => {
             report.found = true;
             FindCoverOutcome {
@@ -289,7 +289,7 @@ pub fn find_cover(
             weights: w,
             sample_size: s,
         },
-    }
+    })
 }
 
 /// Samples each candidate independently with `1 − (1 − w/W)^s`, resampling while the
@@ -376,7 +376,7 @@ pub fn optimal_cover(
     };
     // Does any cover exist? (One oracle call on all of U.)
     let all_pts = cands.points_of(&all);
-    let u_answer = oracle.find_bad_facet(&all_pts, Some(target));
+    let u_answer = oracle.find_bad_facet(&all_pts, Some(target))?;
     if !matches!(u_answer, OracleAnswer::Covered { .. }) {
         result.quality_of_all = finite(u_answer.quality().max(0.0));
         return Ok(result);
@@ -386,7 +386,7 @@ pub fn optimal_cover(
     let mut found: Option<FoundCover> = None;
     let max_group = cands.groups.iter().map(Vec::len).max().unwrap_or(1);
     for c in cover_sizes(cands.dim, cands.len(), max_group) {
-        let out = find_cover(cands, oracle, c, Mode::MinCover { target }, opts, &mut rng);
+        let out = find_cover(cands, oracle, c, Mode::MinCover { target }, opts, &mut rng)?;
         result.iterations += out.report.iterations;
         result.successful_iterations += out.report.successful_iterations;
         result.c = c;
@@ -402,14 +402,22 @@ pub fn optimal_cover(
     let (cover, certificate, pools) =
         found.unwrap_or_else(|| (all.clone(), all.clone(), vec![all.clone()]));
     result.found = true;
-    result.quality_before_pruning = finite(oracle.quality(&cands.points_of(&cover)));
-    result.indices = if opts.prune {
-        polish(cands, oracle, &certificate, &pools, target)
-    } else {
-        cover.clone()
-    };
+    // The quality before pruning only reports; it runs beside the pruning (seconds each
+    // in ℝ^{6k}; the two are independent, so the result does not depend on the order).
+    let (before, indices) = rayon::join(
+        || oracle.quality(&cands.points_of(&cover)),
+        || {
+            if opts.prune {
+                polish(cands, oracle, &certificate, &pools, target)
+            } else {
+                Ok(cover.clone())
+            }
+        },
+    );
+    result.quality_before_pruning = finite(before?);
+    result.indices = indices?;
     result.indices_before_pruning = cover;
-    result.quality = finite(oracle.quality(&cands.points_of(&result.indices)));
+    result.quality = finite(oracle.quality(&cands.points_of(&result.indices))?);
     Ok(result)
 }
 
@@ -426,7 +434,7 @@ pub fn max_scale_cover(
 ) -> Result<CoverResult, CoverError> {
     let all: Vec<usize> = (0..cands.len()).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-    let q_all = finite(oracle.quality(&cands.points_of(&all)));
+    let q_all = finite(oracle.quality(&cands.points_of(&all))?);
     let s = size_bound(size.max(2), cands.dim).max(1.0);
     let out = if s >= cands.len() as f64 {
         // The round's samples have `s ≥ n` candidates: `U` itself is an admissible sample,
@@ -448,7 +456,7 @@ pub fn max_scale_cover(
             sample_size: s,
         }
     } else {
-        find_cover(cands, oracle, size, Mode::MaxScale, opts, &mut rng)
+        find_cover(cands, oracle, size, Mode::MaxScale, opts, &mut rng)?
     };
     let mut result = CoverResult {
         found: false,
@@ -472,17 +480,17 @@ pub fn max_scale_cover(
     result.quality_before_pruning = if cover.len() == all.len() {
         q_all
     } else {
-        finite(oracle.quality(&cands.points_of(&cover)))
+        finite(oracle.quality(&cands.points_of(&cover))?)
     };
     let keep =
         result.quality_before_pruning - QUALITY_SLACK * (1.0 + result.quality_before_pruning.abs());
     result.indices = if opts.prune && result.found {
-        polish(cands, oracle, &cover, &pools, keep)
+        polish(cands, oracle, &cover, &pools, keep)?
     } else {
         cover.clone()
     };
     result.indices_before_pruning = cover;
-    result.quality = finite(oracle.quality(&cands.points_of(&result.indices)));
+    result.quality = finite(oracle.quality(&cands.points_of(&result.indices))?);
     Ok(result)
 }
 
@@ -496,72 +504,72 @@ pub fn prune(
     oracle: &dyn BadFacetOracle,
     start: &[usize],
     target: f64,
-) -> Vec<usize> {
+) -> OracleResult<Vec<usize>> {
     // Does `set` cover, the candidates `removed` just taken out of it?
-    let covers_without = |set: &[usize], removed: &[usize]| -> Option<Vec<usize>> {
+    let covers_without = |set: &[usize], removed: &[usize]| -> OracleResult<Option<Vec<usize>>> {
         let pts = cands.points_of(set);
         let owners = cands.owners_of(set);
-        let support = oracle.covers_without(&pts, &cands.points_of(removed), target)?;
+        let Some(support) = oracle.covers_without(&pts, &cands.points_of(removed), target)? else {
+            return Ok(None);
+        };
         let mut v: Vec<usize> = support.iter().map(|&i| owners[i]).collect();
         v.sort_unstable();
         v.dedup();
-        Some(v)
+        Ok(Some(v))
     };
     let covers = |set: &[usize]| covers_without(set, &[]);
     let mut set: Vec<usize> = start.to_vec();
     set.sort_unstable();
     set.dedup();
-    let Some(cert) = covers(&set) else {
-        return set;
+    let Some(cert) = covers(&set)? else {
+        return Ok(set);
     };
     set = cert;
     // One pass: try dropping each member of `order` still in the set; true when one went.
-    let drop_pass = |set: &mut Vec<usize>, order: &[usize]| -> bool {
+    let drop_pass = |set: &mut Vec<usize>, order: &[usize]| -> OracleResult<bool> {
         let mut dropped = false;
         for &i in order {
             if !set.contains(&i) {
                 continue;
             }
             let rest: Vec<usize> = set.iter().copied().filter(|&j| j != i).collect();
-            if let Some(cert) = covers_without(&rest, &[i]) {
+            if let Some(cert) = covers_without(&rest, &[i])? {
                 *set = cert;
                 dropped = true;
             }
         }
-        dropped
+        Ok(dropped)
     };
     if cands.dim > EXACT_RECHECK_MAX_DIM {
         // Exact qualities cost seconds each in ℝ^{6k}: no ranking, only the early-stopping
         // threshold checks, candidates tried in ascending order, pass after pass.
         loop {
             let order = set.clone();
-            if !drop_pass(&mut set, &order) {
-                return set;
+            if !drop_pass(&mut set, &order)? {
+                return Ok(set);
             }
         }
     }
     loop {
         let without =
             |i: usize| -> Vec<usize> { set.iter().copied().filter(|&j| j != i).collect() };
-        let mut ranked: Vec<(f64, usize)> = set
-            .iter()
-            .map(|&i| {
-                let rest = without(i);
-                let q = oracle.quality(&cands.points_of(&rest));
-                (q, i)
-            })
-            .filter(|&(q, _)| q >= target)
-            .collect();
+        let mut ranked: Vec<(f64, usize)> = Vec::new();
+        for &i in &set {
+            let q = oracle.quality(&cands.points_of(&without(i)))?;
+            if q >= target {
+                ranked.push((q, i));
+            }
+        }
         if ranked.is_empty() {
             break;
         }
         ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         let order: Vec<usize> = ranked.into_iter().map(|(_, i)| i).collect();
-        if !drop_pass(&mut set, &order) {
+        if !drop_pass(&mut set, &order)? {
             break;
         }
     }
-    set
+    Ok(set)
 }
 
 /// The second half of pruning: a greedy restricted to the pool (`R` and
@@ -577,10 +585,10 @@ pub fn refine(
     pool: &[usize],
     target: f64,
     pruned: Vec<usize>,
-) -> Vec<usize> {
+) -> OracleResult<Vec<usize>> {
     if cands.dim > EXACT_RECHECK_MAX_DIM {
         // The greedy needs exact qualities, seconds each in ℝ^{6k}.
-        return pruned;
+        return Ok(pruned);
     }
     let sub = Candidates {
         dim: cands.dim,
@@ -592,17 +600,13 @@ pub fn refine(
         Some(target),
         None,
         Some(REFINE_SHORTLIST),
-    );
+    )?;
     if !g.reached || g.indices.len() >= pruned.len() {
-        return pruned;
+        return Ok(pruned);
     }
     let gi: Vec<usize> = g.indices.iter().map(|&j| pool[j]).collect();
-    let gp = prune(cands, oracle, &gi, target);
-    if gp.len() < pruned.len() {
-        gp
-    } else {
-        pruned
-    }
+    let gp = prune(cands, oracle, &gi, target)?;
+    Ok(if gp.len() < pruned.len() { gp } else { pruned })
 }
 
 /// The last step of pruning: a 2-for-1 exchange search. For each pair `{i, j}` of the
@@ -621,15 +625,15 @@ pub fn exchange(
     oracle: &dyn BadFacetOracle,
     target: f64,
     set: Vec<usize>,
-) -> Vec<usize> {
+) -> OracleResult<Vec<usize>> {
     if cands.dim > EXACT_RECHECK_MAX_DIM || set.len() < 2 {
-        return set;
+        return Ok(set);
     }
     let mut set = set;
     set.sort_unstable();
     set.dedup();
     let calls = std::cell::Cell::new(0usize);
-    let ask = |s: &[usize]| -> OracleAnswer {
+    let ask = |s: &[usize]| -> OracleResult<OracleAnswer> {
         calls.set(calls.get() + 1);
         oracle.find_bad_facet(&cands.points_of(s), Some(target))
     };
@@ -644,7 +648,7 @@ pub fn exchange(
         for a in 0..set.len() {
             for b in a + 1..set.len() {
                 if calls.get() >= EXCHANGE_MAX_CALLS {
-                    return set;
+                    return Ok(set);
                 }
                 let rest: Vec<usize> = set
                     .iter()
@@ -652,7 +656,7 @@ pub fn exchange(
                     .filter(|&(k, _)| k != a && k != b)
                     .map(|(_, &i)| i)
                     .collect();
-                let facet = match ask(&rest) {
+                let facet = match ask(&rest)? {
                     OracleAnswer::Covered { support, .. } => {
                         set = certificate(&rest, &support);
                         continue 'restart;
@@ -664,19 +668,19 @@ pub fn exchange(
                 }
                 for p in farthest_beyond(cands, &facet, &set, EXCHANGE_SHORTLIST) {
                     if calls.get() >= EXCHANGE_MAX_CALLS {
-                        return set;
+                        return Ok(set);
                     }
                     let mut with: Vec<usize> = rest.clone();
                     with.push(p);
                     with.sort_unstable();
-                    if let OracleAnswer::Covered { support, .. } = ask(&with) {
+                    if let OracleAnswer::Covered { support, .. } = ask(&with)? {
                         set = certificate(&with, &support);
                         continue 'restart;
                     }
                 }
             }
         }
-        return set;
+        return Ok(set);
     }
 }
 
@@ -733,6 +737,73 @@ mod tests {
         assert_eq!(cover_sizes(3, 2, 1), vec![2]);
         assert_eq!(cover_sizes(6, 100, 9)[0], 2);
         assert_eq!(top_sum(&[1.0, 5.0, 2.0, 4.0], 2), 9.0);
+    }
+
+    /// Answers from the engine for its first `ok` queries, then fails.
+    struct FailingOracle {
+        ok: usize,
+        calls: std::sync::atomic::AtomicUsize,
+        inner: super::super::EngineOracle,
+    }
+
+    impl BadFacetOracle for FailingOracle {
+        fn find_bad_facet(
+            &self,
+            points: &[&DVector<f64>],
+            threshold: Option<f64>,
+        ) -> OracleResult<OracleAnswer> {
+            let k = self.calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            if k >= self.ok {
+                return Err(super::super::OracleFailure::new("test LP", "no optimum"));
+            }
+            self.inner.find_bad_facet(points, threshold)
+        }
+    }
+
+    #[test]
+    fn an_oracle_failure_reaches_the_caller_at_every_stage() {
+        let pts = crate::measure::testing::random_points(&mut ChaCha8Rng::seed_from_u64(3), 40, 6);
+        let cands = Candidates::from_points(6, pts).unwrap();
+        let gauge = Gauge::Ball;
+        let failing = |ok| FailingOracle {
+            ok,
+            calls: Default::default(),
+            inner: super::super::EngineOracle::new(Gauge::Ball),
+        };
+        let all: Vec<usize> = (0..cands.len()).collect();
+        let rho = super::super::quality(&cands, &all, &gauge).unwrap();
+        assert!(rho > 0.0);
+        let opts = CoverOptions::with_seed(1);
+        // Fail at the first query, after the check of U, and deep in the pruning.
+        let mut stages = 0;
+        for ok in [0, 1, 5, 20, 60] {
+            let o = failing(ok);
+            let r = optimal_cover(&cands, &gauge, &o, 0.5 * rho, &opts);
+            let o2 = failing(ok);
+            let m = max_scale_cover(&cands, &gauge, &o2, 7, &opts);
+            let o3 = failing(ok);
+            let g = super::super::greedy_cover(&cands, &o3, Some(0.5 * rho), None);
+            let calls = o.calls.load(std::sync::atomic::Ordering::SeqCst);
+            if calls > ok {
+                // The oracle failed: the run says so, never an answer.
+                assert!(
+                    matches!(r, Err(CoverError::Oracle(ref f)) if f.routine == "test LP"),
+                    "{ok}: {r:?}"
+                );
+                stages += 1;
+            } else {
+                assert!(r.is_ok());
+            }
+            if o2.calls.load(std::sync::atomic::Ordering::SeqCst) > ok {
+                assert!(matches!(m, Err(CoverError::Oracle(_))), "{ok}: {m:?}");
+            }
+            if o3.calls.load(std::sync::atomic::Ordering::SeqCst) > ok {
+                assert!(g.is_err(), "{ok}");
+            }
+        }
+        assert!(stages >= 4, "failures exercised at {stages} stages");
+        let e: crate::error::Error = super::super::OracleFailure::new("test LP", "x").into();
+        assert_eq!(e.exit_code(), 3);
     }
 
     #[test]

@@ -51,7 +51,10 @@ pub use baselines::{
     exhaustive_max_scale, exhaustive_min_cover, greedy_cover, greedy_cover_shortlist, GreedyResult,
 };
 pub use find_cover::{exchange, find_cover, polish, prune, FindCoverOutcome, Mode};
-pub use oracle::{BadFacetOracle, EngineOracle, ExpandingOracle, Gauge, LpRayOracle, OracleAnswer};
+pub use oracle::{
+    BadFacetOracle, EngineOracle, ExpandingOracle, Gauge, LpRayOracle, OracleAnswer, OracleFailure,
+    OracleResult,
+};
 
 /// The constant `k` of the success test `w(U_F) ≤ w(U)/(kc)`: the thesis's k = 2
 /// (Lemma 4.2.3 holds for it with `d > 2`, `c > 43`; Lemma 4.2.4 then bounds the
@@ -96,6 +99,9 @@ pub enum CoverError {
     /// Bad parameter (target, size, loads).
     #[error("{0}")]
     Parameter(String),
+    /// The FIND BAD FACET oracle failed on a query (a solver failure, not bad input).
+    #[error(transparent)]
+    Oracle(#[from] OracleFailure),
 }
 
 impl Candidates {
@@ -355,9 +361,9 @@ pub struct CoverResult {
 /// `ρ_L(conv C)` for the candidates `indices`, computed from scratch with the engine
 /// (exact: the confirmed nearest facet). Non-closure gives a value ≤ 0; the result is
 /// always finite (clamped to ±1e300).
-pub fn quality(cands: &Candidates, indices: &[usize], gauge: &Gauge) -> f64 {
+pub fn quality(cands: &Candidates, indices: &[usize], gauge: &Gauge) -> OracleResult<f64> {
     let pts = cands.points_of(indices);
-    finite(EngineOracle::new(gauge.clone()).quality(&pts))
+    Ok(finite(EngineOracle::new(gauge.clone()).quality(&pts)?))
 }
 
 /// Clamps ±∞ to ±1e300 (JSON has no infinities).

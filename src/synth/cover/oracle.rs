@@ -122,15 +122,52 @@ impl OracleAnswer {
     }
 }
 
+/// A FIND BAD FACET query an oracle could not answer: a solver it relies on failed (an
+/// LP that did not reach an optimum, or one whose dual bounds nothing). The caller must
+/// handle it — the covers and the selection pass it up as an error — never a silent
+/// answer from another method.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("FIND BAD FACET ({routine}): {message}")]
+pub struct OracleFailure {
+    /// The routine that failed.
+    pub routine: &'static str,
+    /// What happened.
+    pub message: String,
+}
+
+impl OracleFailure {
+    /// A failure of `routine`.
+    pub fn new(routine: &'static str, message: impl Into<String>) -> Self {
+        OracleFailure {
+            routine,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<OracleFailure> for crate::error::Error {
+    fn from(f: OracleFailure) -> Self {
+        crate::error::Error::numeric(f.routine, f.message)
+    }
+}
+
+/// An oracle's answer or why it has none.
+pub type OracleResult<T> = Result<T, OracleFailure>;
+
 /// FIND BAD FACET for one target `L`: given the points of a sample `R` and a threshold
-/// `ρ₀` (`None` for MaxScale: always return the nearest facet), answer as [`OracleAnswer`].
+/// `ρ₀` (`None` for MaxScale: always return the nearest facet), answer as [`OracleAnswer`],
+/// or an [`OracleFailure`] when a solver failed on the query.
 pub trait BadFacetOracle: Sync {
     /// Runs the query on `points` (the points of `R`).
-    fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer;
+    fn find_bad_facet(
+        &self,
+        points: &[&DVector<f64>],
+        threshold: Option<f64>,
+    ) -> OracleResult<OracleAnswer>;
     /// The exact scale `ρ_L(conv points)` (no early stop), at most `+∞` for an unbounded
     /// gauge; used to recompute qualities from scratch.
-    fn quality(&self, points: &[&DVector<f64>]) -> f64 {
-        self.find_bad_facet(points, None).quality()
+    fn quality(&self, points: &[&DVector<f64>]) -> OracleResult<f64> {
+        Ok(self.find_bad_facet(points, None)?.quality())
     }
     /// A quick refutation of `threshold·L ⊆ conv({0} ∪ R)`: a supporting halfspace of it
     /// whose key is below `threshold`, found from rays toward `toward` (the points just
@@ -153,14 +190,14 @@ pub trait BadFacetOracle: Sync {
         points: &[&DVector<f64>],
         removed: &[&DVector<f64>],
         threshold: f64,
-    ) -> Option<Vec<usize>> {
+    ) -> OracleResult<Option<Vec<usize>>> {
         if self.refute(points, removed, threshold).is_some() {
-            return None;
+            return Ok(None);
         }
-        match self.find_bad_facet(points, Some(threshold)) {
+        Ok(match self.find_bad_facet(points, Some(threshold))? {
             OracleAnswer::Covered { support, .. } => Some(support),
             OracleAnswer::Bad { .. } => None,
-        }
+        })
     }
 }
 
@@ -427,17 +464,22 @@ impl ExpandingOracle {
 }
 
 impl BadFacetOracle for ExpandingOracle {
-    fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
+    fn find_bad_facet(
+        &self,
+        points: &[&DVector<f64>],
+        threshold: Option<f64>,
+    ) -> OracleResult<OracleAnswer> {
         // P = conv({0} ∪ R): the `sum` force model (total force at most 1).
+        // The expanding polytope has no solver that can fail.
         let Some(d) = points.first().map(|p| p.len()) else {
-            return self.run(points, threshold);
+            return Ok(self.run(points, threshold));
         };
         let zero = DVector::zeros(d);
         let mut with_origin: Vec<&DVector<f64>> = Vec::with_capacity(points.len() + 1);
         with_origin.extend_from_slice(points);
         with_origin.push(&zero);
         let n = points.len();
-        match self.run(&with_origin, threshold) {
+        Ok(match self.run(&with_origin, threshold) {
             OracleAnswer::Covered { lower, support } => OracleAnswer::Covered {
                 lower,
                 support: support.into_iter().filter(|&i| i < n).collect(),
@@ -446,7 +488,7 @@ impl BadFacetOracle for ExpandingOracle {
                 facet,
                 support: support.into_iter().filter(|&i| i < n).collect(),
             },
-        }
+        })
     }
 }
 
@@ -632,7 +674,7 @@ impl ExpandingOracle {
 
 /// The ray-shooting LP FIND BAD FACET for a polytope `L = conv(vertices ∪ {0})` (§4.3):
 /// for each vertex `q`, `λ_R(q)` and the facet of `conv R` the ray `0q` leaves through.
-/// Falls back to the expanding oracle when an LP fails (origin outside `conv R`).
+/// An LP that fails is an [`OracleFailure`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LpRayOracle {
     /// Vertices of `L`.
@@ -643,14 +685,29 @@ pub struct LpRayOracle {
 /// the ray leaves through (unit `a`, `a·x ≤ b` on `conv({0} ∪ Q)`), from the one
 /// ray-shooting LP ([`crate::wrench::closure::ray_shot`]). `λ` is `b / (a·q)` with `b`
 /// evaluated exactly, so it is never above the true value by more than the dual's error.
-/// `None` when the solver fails or its dual gives no direction with `a·q > 0`.
-pub fn ray_shoot(points: &[&DVector<f64>], q: &DVector<f64>) -> Option<(f64, DVector<f64>, f64)> {
+/// An [`OracleFailure`] when the solver fails or its dual is zero or not finite.
+pub fn ray_shoot(
+    points: &[&DVector<f64>],
+    q: &DVector<f64>,
+) -> OracleResult<(f64, DVector<f64>, f64)> {
+    const ROUTINE: &str = "ray-shooting LP";
     let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-    let shot = crate::wrench::closure::ray_shot(&[&owned], q).ok()?;
+    let shot = crate::wrench::closure::ray_shot(&[&owned], q)
+        .map_err(|e| OracleFailure::new(ROUTINE, e.to_string()))?;
     let n = DVector::from_column_slice(&shot.dual);
     let len = n.norm();
     if !(len.is_finite() && len > 0.0) {
-        return None;
+        return Err(OracleFailure::new(
+            ROUTINE,
+            format!(
+                "the dual is {} (no face of conv R to return)",
+                if len.is_finite() {
+                    "zero"
+                } else {
+                    "not finite"
+                }
+            ),
+        ));
     }
     // The dual's sign convention: the normal is ±z; the face the ray leaves through has
     // a·q > 0.
@@ -662,12 +719,17 @@ pub fn ray_shoot(points: &[&DVector<f64>], q: &DVector<f64>) -> Option<(f64, DVe
     } else {
         shot.lambda
     };
-    Some((lambda, n, off))
+    Ok((lambda, n, off))
 }
 
 impl BadFacetOracle for LpRayOracle {
-    fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
+    fn find_bad_facet(
+        &self,
+        points: &[&DVector<f64>],
+        threshold: Option<f64>,
+    ) -> OracleResult<OracleAnswer> {
         if points.is_empty() {
+            // No LP to solve: the empty sample's answer (no closure).
             return ExpandingOracle::new(Gauge::Polytope(self.vertices.clone()))
                 .find_bad_facet(points, threshold);
         }
@@ -677,10 +739,7 @@ impl BadFacetOracle for LpRayOracle {
             if q.norm() <= GAUGE_ZERO {
                 continue;
             }
-            let Some((lambda, n, off)) = ray_shoot(points, q) else {
-                return ExpandingOracle::new(Gauge::Polytope(self.vertices.clone()))
-                    .find_bad_facet(points, threshold);
-            };
+            let (lambda, n, off) = ray_shoot(points, q)?;
             if worst.as_ref().is_none_or(|w| lambda < w.0) {
                 worst = Some((lambda, n, off));
             }
@@ -691,7 +750,7 @@ impl BadFacetOracle for LpRayOracle {
             }
         }
         let all: Vec<usize> = (0..points.len()).collect();
-        match worst {
+        Ok(match worst {
             None => OracleAnswer::Covered {
                 lower: f64::INFINITY,
                 support: all,
@@ -715,7 +774,7 @@ impl BadFacetOracle for LpRayOracle {
                     }
                 }
             }
-        }
+        })
     }
 }
 
@@ -810,16 +869,21 @@ impl BadFacetOracle for EngineOracle {
         None
     }
 
-    fn find_bad_facet(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
+    fn find_bad_facet(
+        &self,
+        points: &[&DVector<f64>],
+        threshold: Option<f64>,
+    ) -> OracleResult<OracleAnswer> {
         use crate::measure::{engine, engine::SupportSet};
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
         let set = SupportSet::hull(&owned);
         let res = engine::run(&set, &self.gauge.to_target(), &self.tolerance, threshold);
+        // The engine has no solver that can fail (it answers from support queries).
         if res.reached_threshold {
-            return OracleAnswer::Covered {
+            return Ok(OracleAnswer::Covered {
                 lower: res.bounds.lower,
                 support: res.support,
-            };
+            });
         }
         if !res.closure && matches!(self.gauge, Gauge::Polytope(_)) {
             // A load can be resisted without closure: the expanding oracle handles it.
@@ -831,7 +895,7 @@ impl BadFacetOracle for EngineOracle {
                 DVector::from_element(points.first().map_or(0, |p| p.len()), 0.0)
             });
             let offset = points.iter().map(|p| normal.dot(p)).fold(0.0, f64::max);
-            return OracleAnswer::Bad {
+            return Ok(OracleAnswer::Bad {
                 facet: BadFacet {
                     key: 0.0,
                     normal,
@@ -840,13 +904,13 @@ impl BadFacetOracle for EngineOracle {
                     lower: 0.0,
                 },
                 support: all,
-            };
+            });
         }
         if let (false, Some(a)) = (res.confirmed, &res.best_query) {
             // Stopped below ρ₀, on the gap or on a cap: the best supporting halfspace
             // queried is the hyperplane of `conv R` (no point of `R` beyond it).
             let offset = set.support_value(a.as_slice());
-            return OracleAnswer::Bad {
+            return Ok(OracleAnswer::Bad {
                 facet: BadFacet {
                     key: self.gauge.key(a, offset),
                     normal: a.clone(),
@@ -855,9 +919,9 @@ impl BadFacetOracle for EngineOracle {
                     lower: res.bounds.lower,
                 },
                 support: res.support,
-            };
+            });
         }
-        match res.facet {
+        Ok(match res.facet {
             Some(f) => OracleAnswer::Bad {
                 facet: BadFacet {
                     key: if res.confirmed {
@@ -876,7 +940,7 @@ impl BadFacetOracle for EngineOracle {
                 lower: res.bounds.lower,
                 support: all,
             },
-        }
+        })
     }
 }
 
@@ -888,9 +952,10 @@ pub const EXACT_RECHECK_MAX_DIM: usize = 6;
 /// dimensions ≤ [`EXACT_RECHECK_MAX_DIM`], 0 when not in closure.
 ///
 /// For a polytope target (`task`) without closure the measures module's ray-shooting LP
-/// ([`crate::measure::polytope::task_lp`]) gives the value, as in `clampwise measure`.
-pub fn measure_quality(points: &[&DVector<f64>], gauge: &Gauge) -> f64 {
-    recheck_quality(points, gauge, None).0
+/// ([`crate::measure::polytope::task_lp`]) gives the value, as in `clampwise measure`; an
+/// LP that fails there is an [`OracleFailure`].
+pub fn measure_quality(points: &[&DVector<f64>], gauge: &Gauge) -> OracleResult<f64> {
+    Ok(recheck_quality(points, gauge, None)?.0)
 }
 
 /// As [`measure_quality`], and in dimensions above [`EXACT_RECHECK_MAX_DIM`] with a
@@ -900,7 +965,7 @@ pub fn recheck_quality(
     points: &[&DVector<f64>],
     gauge: &Gauge,
     at_least: Option<f64>,
-) -> (f64, bool) {
+) -> OracleResult<(f64, bool)> {
     use crate::measure::{
         engine::SupportSet, largest_scale_points, largest_scale_points_until, polytope, Tolerance,
     };
@@ -915,12 +980,12 @@ pub fn recheck_quality(
     };
     if let (false, Gauge::Polytope(vs)) = (res.closure, gauge) {
         if !owned.is_empty() {
-            if let Ok(v) = polytope::task_lp(&SupportSet::hull(&owned), vs) {
-                return (v, true);
-            }
+            let v = polytope::task_lp(&SupportSet::hull(&owned), vs)
+                .map_err(|e| OracleFailure::new("task LP", e.to_string()))?;
+            return Ok((v, true));
         }
     }
-    (res.bounds.lower, res.bounds.exact && !res.reached_threshold)
+    Ok((res.bounds.lower, res.bounds.exact && !res.reached_threshold))
 }
 
 #[cfg(test)]
@@ -951,7 +1016,7 @@ mod tests {
                 .iter()
                 .map(|f| f.offset)
                 .fold(f64::INFINITY, f64::min);
-            let got = ExpandingOracle::new(Gauge::Ball).quality(&refs);
+            let got = ExpandingOracle::new(Gauge::Ball).quality(&refs).unwrap();
             assert!((got - want).abs() < 1e-7, "d={d} n={n}: {got} vs {want}");
         }
     }
@@ -961,17 +1026,17 @@ mod tests {
         let pts = random_points(50, 6, 7);
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
         let o = ExpandingOracle::new(Gauge::Ball);
-        let rho = o.quality(&refs);
+        let rho = o.quality(&refs).unwrap();
         assert!(rho > 0.0);
-        match o.find_bad_facet(&refs, Some(rho * 0.9)) {
+        match o.find_bad_facet(&refs, Some(rho * 0.9)).unwrap() {
             OracleAnswer::Covered { lower, support } => {
                 assert!(lower >= rho * 0.9);
                 let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
-                assert!(o.quality(&sub) >= rho * 0.9 - 1e-9);
+                assert!(o.quality(&sub).unwrap() >= rho * 0.9 - 1e-9);
             }
             other => panic!("expected cover, got {other:?}"),
         }
-        match o.find_bad_facet(&refs, Some(rho * 1.1)) {
+        match o.find_bad_facet(&refs, Some(rho * 1.1)).unwrap() {
             OracleAnswer::Bad { facet, .. } => {
                 assert!(facet.confirmed);
                 assert!((facet.key - rho).abs() < 1e-7 || facet.key < rho * 1.1);
@@ -998,16 +1063,16 @@ mod tests {
                 .map(|f| f.offset)
                 .fold(f64::INFINITY, f64::min);
             let o = EngineOracle::new(Gauge::Ball);
-            assert!((o.quality(&refs) - rho).abs() < 1e-9 * rho.max(1.0));
-            match o.find_bad_facet(&refs, Some(0.9 * rho)) {
+            assert!((o.quality(&refs).unwrap() - rho).abs() < 1e-9 * rho.max(1.0));
+            match o.find_bad_facet(&refs, Some(0.9 * rho)).unwrap() {
                 OracleAnswer::Covered { lower, support } => {
                     assert!(lower >= 0.9 * rho && support.len() < n);
                     let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
-                    assert!(ExpandingOracle::new(Gauge::Ball).quality(&sub) >= 0.9 * rho);
+                    assert!(ExpandingOracle::new(Gauge::Ball).quality(&sub).unwrap() >= 0.9 * rho);
                 }
                 other => panic!("expected a cover, got {other:?}"),
             }
-            match o.find_bad_facet(&refs, Some(1.1 * rho)) {
+            match o.find_bad_facet(&refs, Some(1.1 * rho)).unwrap() {
                 OracleAnswer::Bad { facet, .. } => {
                     assert!(facet.key < 1.1 * rho && facet.lower <= rho * (1.0 + 1e-9));
                     assert!((facet.normal.norm() - 1.0).abs() < 1e-9);
@@ -1037,7 +1102,7 @@ mod tests {
             let pts = random_points(n, d, seed);
             let o = EngineOracle::new(gauge.clone());
             let all: Vec<&DVector<f64>> = pts.iter().collect();
-            let rho_all = o.quality(&all);
+            let rho_all = o.quality(&all).unwrap();
             let mut by_norm: Vec<usize> = (0..n).collect();
             by_norm.sort_by(|&a, &b| pts[b].norm().total_cmp(&pts[a].norm()));
             for &removed in &by_norm[..6] {
@@ -1047,7 +1112,7 @@ mod tests {
                     .filter(|(i, _)| *i != removed)
                     .map(|(_, p)| p)
                     .collect();
-                let rho = o.quality(&rest);
+                let rho = o.quality(&rest).unwrap();
                 for f in [0.9, 0.99, 1.0] {
                     let t = f * rho_all;
                     if rho < t {
@@ -1064,9 +1129,12 @@ mod tests {
                             assert!(facet.normal.dot(p) <= facet.offset + 1e-12);
                         }
                     }
-                    let quick = o.covers_without(&rest, &[&pts[removed]], t).is_some();
+                    let quick = o
+                        .covers_without(&rest, &[&pts[removed]], t)
+                        .unwrap()
+                        .is_some();
                     let full = matches!(
-                        o.find_bad_facet(&rest, Some(t)),
+                        o.find_bad_facet(&rest, Some(t)).unwrap(),
                         OracleAnswer::Covered { .. }
                     );
                     assert_eq!(quick, full, "{d} {gauge:?} {f}");
@@ -1095,8 +1163,11 @@ mod tests {
         let lp = LpRayOracle {
             vertices: axes.clone(),
         }
-        .quality(&refs);
-        let epa = ExpandingOracle::new(Gauge::Polytope(axes)).quality(&refs);
+        .quality(&refs)
+        .unwrap();
+        let epa = ExpandingOracle::new(Gauge::Polytope(axes))
+            .quality(&refs)
+            .unwrap();
         assert!((lp - epa).abs() < 1e-5, "{lp} vs {epa}");
     }
 
@@ -1111,7 +1182,7 @@ mod tests {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs) <= 1e-12);
+        assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs).unwrap() <= 1e-12);
         // Coplanar points.
         let flat: Vec<DVector<f64>> = random_points(10, 3, 6)
             .into_iter()
@@ -1121,7 +1192,7 @@ mod tests {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = flat.iter().collect();
-        assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs) <= 1e-12);
+        assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs).unwrap() <= 1e-12);
     }
 
     /// The slow twin of [`hyperplane_through`]: the null vector of the differences from
@@ -1220,16 +1291,20 @@ mod timing {
             let all: Vec<usize> = (0..c.len()).collect();
             let p = c.points_of(&all);
             let t = std::time::Instant::now();
-            let q1 = ExpandingOracle::new(Gauge::Ball).quality(&p);
+            let q1 = ExpandingOracle::new(Gauge::Ball).quality(&p).unwrap();
             let t1 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let q2 = EngineOracle::new(Gauge::Ball).quality(&p);
+            let q2 = EngineOracle::new(Gauge::Ball).quality(&p).unwrap();
             let t2 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let a3 = ExpandingOracle::new(Gauge::Ball).find_bad_facet(&p, Some(0.5 * q1));
+            let a3 = ExpandingOracle::new(Gauge::Ball)
+                .find_bad_facet(&p, Some(0.5 * q1))
+                .unwrap();
             let t3 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let a4 = EngineOracle::new(Gauge::Ball).find_bad_facet(&p, Some(0.5 * q1));
+            let a4 = EngineOracle::new(Gauge::Ball)
+                .find_bad_facet(&p, Some(0.5 * q1))
+                .unwrap();
             let t4 = t.elapsed().as_secs_f64();
             eprintln!("n={n}: exact expanding {q1:.5} {t1:.3}s engine {q2:.5} {t2:.3}s; threshold expanding {:.4} {t3:.3}s engine {:.4} {t4:.3}s", a3.quality(), a4.quality());
         }
