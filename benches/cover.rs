@@ -1,52 +1,42 @@
 //! Randomized covers (chapter 4) against the greedy baseline on candidate sets sampled from
 //! real part boundaries (a box and an L-bracket mesh built in code), frictional contacts
 //! (μ = 0.5, 6 rays per ring: 7 wrenches per candidate), in ℝ⁶ (one body, n = 10³, 10⁴,
-//! 10⁵) and ℝ¹² (two bodies, n = 10³, 10⁴). The target is half of the quality all of `U`
-//! reaches. The greedy baseline runs up to n = 10⁴ in ℝ⁶ and n = 10³ in ℝ¹² (`greedy-all`
-//! runs it on every case). A timed harness that prints one table row per case (the runs
-//! are seconds long, too long for criterion's repeated sampling).
+//! 10⁵) and ℝ¹² (two bodies, n = 10³, 3·10³, 10⁴). The target is half of the exact quality
+//! of all of `U` (the engine's). The cover runs with the default oracle (the engine;
+//! `oracle=expanding` for the other); the greedy baseline with the expanding oracle, up to
+//! n = 10⁴ in ℝ⁶ and n = 3·10³ in ℝ¹² (`greedy-all` runs it on every case). A timed harness
+//! that prints one table row per case (the runs are seconds long, too long for criterion's
+//! repeated sampling).
 //!
 //! `cargo bench --bench cover` runs every case; `-- quick` only the n = 10³ ones; `-- r6` /
-//! `-- r12` select the space; `n=<N>` one size; `seed=<N>` the cover's seed (default 1);
-//! `ours` skips the greedy; `greedy-all` runs the greedy on every case.
+//! `-- r12` select the space; `n=<N>` one size (any, in each space selected); `seed=<N>`
+//! the cover's seed (default 1); `ours` skips the greedy; `greedy-all` runs the greedy on
+//! every case.
 //!
-//! ## Measured (2026-12-13, 2 cores shared with two other engineers' builds and tests)
+//! ## Measured (2026-12-24, one run each, 2 cores, nothing else running)
 //!
-//! `-- r6`, load average 3.7–3.8 (`uptime`):
-//!
-//! | space | n | target | cover time s | size | before pruning | quality | greedy time s | greedy size | greedy quality | speed-up |
-//! |---|---|---|---|---|---|---|---|---|---|---|
-//! | ℝ⁶ | 1000 | 0.3156 | 0.68 | 6 | 28 | 0.3185 | 1.65 | 6 | 0.3327 | 2.4× |
-//! | ℝ⁶ | 10000 | 0.3276 | 0.95 | 7 | 43 | 0.3304 | 21.88 | 8 | 0.3774 | 23.1× |
-//! | ℝ⁶ | 100000 | 0.3352 | 2.52 | 8 | 33 | 0.3655 | - | - | - | - |
-//!
-//! ℝ⁶, n = 10⁴, seeds 1–12 (`-- r6 n=10000 ours seed=S`): sizes 7 7 6 6 7 6 6 6 7 7 8 6
-//! (mean 6.6, at most 8), 0.7–1.2 s each. The greedy gives 8 here; in the previous
-//! session, before `hyperplane_through` changed its floating-point rounding, it gave 6 on
-//! the same candidates, so the sizes are 1.0–1.33× the better of the two greedy runs.
-//!
-//! `-- r12`, load average 3.7 (19:24–19:27 UTC):
+//! `cargo bench --bench cover` (the n = 3·10³ row: `-- r12 n=3000`):
 //!
 //! | space | n | target | cover time s | size | before pruning | quality | greedy time s | greedy size | greedy quality | speed-up |
 //! |---|---|---|---|---|---|---|---|---|---|---|
-//! | ℝ¹² | 1000 | 0.1213 | 12.45 | 12 | 65 | 0.1230 | 120.73 | 10 | 0.1282 | 9.7× |
-//! | ℝ¹² | 10000 | 0.1348 | 30.01 | 13 | 61 | 0.1368 | (≫ 595, not finished) | - | - | (≳ 20×, extrapolated) |
+//! | ℝ⁶ | 1000 | 0.3156 | 0.06 | 6 | 25 | 0.3323 | 0.19 | 6 | 0.3327 | 3.3× |
+//! | ℝ⁶ | 10000 | 0.3276 | 0.12 | 6 | 43 | 0.3398 | 2.22 | 8 | 0.3774 | 19.1× |
+//! | ℝ⁶ | 100000 | 0.3352 | 0.31 | 6 | 26 | 0.3428 | - | - | - | - |
+//! | ℝ¹² | 1000 | 0.1619 | 1.56 | 13 | 65 | 0.1621 | 35.77 | 12 | 0.1622 | 22.9× |
+//! | ℝ¹² | 3000 | 0.1653 | 4.30 | 13 | 61 | 0.1654 | 256.67 | 18 | 0.1856 | 59.6× |
+//! | ℝ¹² | 10000 | 0.1633 | 3.49 | 14 | 61 | 0.1634 | - | - | - | - |
 //!
-//! Above ℝ⁶ the pruning is backward elimination only (no refine greedy, no exchange: a
-//! threshold call costs up to seconds there), hence 1.2× the greedy's size at n = 10³.
+//! The greedy ratio in ℝ¹² (our size over the greedy's): 13/12 = 1.08 at n = 10³ and
+//! 13/18 = 0.72 at n = 3·10³. Above ℝ⁶ the pruning is backward elimination only (no refine
+//! greedy, no exchange); each drop is first tried as a certified refutation (rays toward
+//! the removed candidate's wrenches, a few dual-ascent steps) before the engine's
+//! threshold run, and the quality before pruning is computed beside the pruning.
 //!
-//! The greedy in ℝ¹² at n = 10⁴ did not finish within 595 s (load about 6, killed); its
-//! work per step grows with the number of candidates beyond the nearest facet, so from the
-//! n = 10³ figure it should take about 10× that (on the order of 10³ s). That row is an
-//! extrapolation, not a measurement.
-//!
-//! Timings on this shared machine vary by 2× with the load: the same ℝ¹² n = 10⁴ run took
-//! 31.6 s and 70.2 s minutes apart, the second during a concurrent build. The ℝ¹²
-//! "regression" of the previous session (67 s → 133 s) is not reproduced: both ℝ¹² cases
-//! find their cover in the first sample (c = 2, 1 iteration), and the time goes to the
-//! all-of-`U` check and the threshold pruning, whose hot spot (46 %) was
-//! `oracle::hyperplane_through`, now forward elimination plus back-substitution (a third
-//! of the flops of the former Gauss–Jordan): 21.2 s → 9.0 s at n = 10³ under similar load.
+//! Against the 2026-12-13 table (then with the expanding oracle): ℝ⁶ 0.68 / 0.95 / 2.52 s
+//! → 0.06 / 0.12 / 0.31 s with sizes 6 / 7 / 8 → 6 / 6 / 6; ℝ¹² n = 10³ 12.45 → 1.56 s,
+//! n = 10⁴ 30.0 → 3.49 s. The ℝ¹² targets moved (0.1213 → 0.1619 at n = 10³): the old
+//! "quality of U" was the expanding oracle's budget-capped lower bound, not the exact
+//! value. Timings on this shared machine vary by up to 2× with the load.
 
 use std::time::Instant;
 
@@ -115,14 +105,18 @@ fn main() {
         cases.extend([("r6", 1_000), ("r6", 10_000), ("r6", 100_000)]);
     }
     if want("r12") {
-        cases.extend([("r12", 1_000), ("r12", 10_000)]);
+        cases.extend([("r12", 1_000), ("r12", 3_000), ("r12", 10_000)]);
     }
     if quick {
         cases.retain(|c| c.1 <= 1_000);
     }
     if let Some(only) = args.iter().find_map(|a| a.strip_prefix("n=")) {
+        // Any size, in each space selected.
         let only: usize = only.parse().expect("n=<number>");
-        cases.retain(|c| c.1 == only);
+        cases.dedup_by_key(|c| c.0);
+        for c in cases.iter_mut() {
+            c.1 = only;
+        }
     }
     let ours_only = args.iter().any(|a| a == "ours");
     let greedy_all = args.iter().any(|a| a == "greedy-all");
@@ -168,7 +162,7 @@ fn main() {
         } else if space == "r6" {
             10_000
         } else {
-            1_000
+            3_000
         };
         let (tg, gs, gq) = if n <= greedy_max && !ours_only {
             let o = ExpandingOracle::new(Gauge::Ball);

@@ -681,18 +681,19 @@ pub struct LpRayOracle {
     pub vertices: Vec<DVector<f64>>,
 }
 
-/// One ray-shooting query: `λ_Q(q) = max{λ : λq ∈ conv({0} ∪ Q)}` and the facet `(a, b)`
-/// the ray leaves through (unit `a`, `a·x ≤ b` on `conv({0} ∪ Q)`), from the one
-/// ray-shooting LP ([`crate::wrench::closure::ray_shot`]). `λ` is `b / (a·q)` with `b`
-/// evaluated exactly, so it is never above the true value by more than the dual's error.
-/// An [`OracleFailure`] when the solver fails or its dual is zero or not finite.
+/// One ray-shooting query on the shooter's set `Q`: `λ_Q(q) = max{λ : λq ∈ conv({0} ∪ Q)}`
+/// and the facet `(a, b)` the ray leaves through (unit `a`, `a·x ≤ b` on `conv({0} ∪ Q)`),
+/// from the one ray-shooting LP ([`crate::measure::polytope::RayShooter`]). `λ` is
+/// `b / (a·q)` with `b` evaluated exactly, so it is never above the true value by more
+/// than the dual's error. An [`OracleFailure`] when the solver fails or its dual is zero
+/// or not finite.
 pub fn ray_shoot(
-    points: &[&DVector<f64>],
+    sh: &mut crate::measure::polytope::RayShooter,
     q: &DVector<f64>,
 ) -> OracleResult<(f64, DVector<f64>, f64)> {
     const ROUTINE: &str = "ray-shooting LP";
-    let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-    let shot = crate::wrench::closure::ray_shot(&[&owned], q)
+    let shot = sh
+        .shoot(q)
         .map_err(|e| OracleFailure::new(ROUTINE, e.to_string()))?;
     let n = DVector::from_column_slice(&shot.dual);
     let len = n.norm();
@@ -712,7 +713,7 @@ pub fn ray_shoot(
     // The dual's sign convention: the normal is ±z; the face the ray leaves through has
     // a·q > 0.
     let n = if n.dot(q) < 0.0 { -n / len } else { n / len };
-    let off = owned.iter().map(|p| n.dot(p)).fold(0.0, f64::max);
+    let off = sh.set().support_value(n.as_slice()).max(0.0);
     let nq = n.dot(q);
     let lambda = if nq > GAUGE_ZERO {
         off / nq
@@ -733,13 +734,16 @@ impl BadFacetOracle for LpRayOracle {
             return ExpandingOracle::new(Gauge::Polytope(self.vertices.clone()))
                 .find_bad_facet(points, threshold);
         }
-        // The ray-shooting LP is over conv({0} ∪ R) already.
+        // The ray-shooting LP is over conv({0} ∪ R) already; one shooter lays out R once.
+        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
+        let set = crate::measure::engine::SupportSet::hull(&owned);
+        let mut sh = crate::measure::polytope::RayShooter::new(&set);
         let mut worst: Option<(f64, DVector<f64>, f64)> = None;
         for q in &self.vertices {
             if q.norm() <= GAUGE_ZERO {
                 continue;
             }
-            let (lambda, n, off) = ray_shoot(points, q)?;
+            let (lambda, n, off) = ray_shoot(&mut sh, q)?;
             if worst.as_ref().is_none_or(|w| lambda < w.0) {
                 worst = Some((lambda, n, off));
             }
