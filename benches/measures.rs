@@ -24,6 +24,14 @@
 //!   0.2–0.5: `tests/it/stacks.rs`) for k = 3 (ℝ¹⁸) and k = 4 (ℝ²⁴), probe only: each
 //!   case's gap, then the median and largest gap and the CPU time per case.
 //!
+//! Measured 2026-12-24 (probes only, CPU per case): the engine's facet cap above ℝ¹²
+//! lowered from 400,000 to 40,000 (`fixture::plan::HIGH_DIM_MAX_FACETS`) left every
+//! `after` bound the same (generator k = 3, 4 and the medians and largest gaps of both
+//! stack sets) and took ball-k from 1.26 to 0.24 s in ℝ¹⁸ and from 2.08 to 1.09 s in ℝ²⁴
+//! (generator), the stacks from 1.31 to 0.55 s (ℝ¹⁸) and 2.24 to 1.66 s (ℝ²⁴). Gaps of the
+//! `after` figures: generator ball / ball-k 2.2 % / 7.0 % (ℝ¹⁸), 6.1 % / 8.1 % (ℝ²⁴);
+//! stacks median (largest) ball-k 15.0 % (21.8 %) in ℝ¹⁸, 10.8 % (21.5 %) in ℝ²⁴.
+//!
 //! Before each case its value, bounds and number of support queries are printed to stderr
 //! with the CPU time per run of this thread (load-independent, unlike criterion's wall
 //! clock on a shared machine). These probes obey the benchmark filter (a case is probed

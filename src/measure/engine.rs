@@ -27,7 +27,8 @@
 //!    Otherwise insert `s`: the
 //!    facets it sees (flood fill from the popped facet over neighbours, `a·s − b >
 //!    FACET_EPS·s`) are removed, the horizon ridges are coned to `s`.
-//! 4. *Refine the upper bound* when a cap (iterations, [`MAX_FACETS`]) stopped the run
+//! 4. *Refine the upper bound* when a cap (iterations, facets: [`Tolerance::max_facets`],
+//!    at most [`MAX_FACETS`]) stopped the run
 //!    before the gap was met: a local descent of `h_P(u)/h_L(u)` over directions from
 //!    the best queried direction and the lowest-key facets' normals. It only lowers the
 //!    upper bound, and every direction it evaluates is a supporting halfspace.
@@ -1455,7 +1456,8 @@ impl<'a> Engine<'a> {
                 break;
             }
             let gap_ok = upper - lower <= tol.rel_gap * upper;
-            if gap_ok || self.queries >= tol.max_iterations || self.facets.len() >= MAX_FACETS {
+            let facet_cap = tol.max_facets.min(MAX_FACETS);
+            if gap_ok || self.queries >= tol.max_iterations || self.facets.len() >= facet_cap {
                 self.drop_last();
                 if !gap_ok {
                     // Stopped on a cap: tighten the upper bound.

@@ -111,6 +111,10 @@ pub struct Tolerance {
     /// Cap on expansion steps (support queries). When reached, the bounds found so far
     /// are returned with `exact = false`.
     pub max_iterations: usize,
+    /// Cap on the inner polytope's facets (at most [`engine::MAX_FACETS`], the default,
+    /// which bounds the memory): when reached, as for `max_iterations`. The closure proof
+    /// always runs to [`engine::MAX_FACETS`].
+    pub max_facets: usize,
 }
 
 impl Default for Tolerance {
@@ -118,6 +122,7 @@ impl Default for Tolerance {
         Tolerance {
             rel_gap: 1e-12,
             max_iterations: 200_000,
+            max_facets: engine::MAX_FACETS,
         }
     }
 }

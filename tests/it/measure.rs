@@ -1070,6 +1070,7 @@ fn stacked_assemblies_get_certified_figures_in_r18_and_r24() {
     let tol = Tolerance {
         rel_gap: 1e-2,
         max_iterations: 3000,
+        ..Tolerance::default()
     };
     let mut rng = ChaCha8Rng::seed_from_u64(18);
     for (seed, k) in [(0u64, 3usize), (1, 3), (2, 3), (3, 4)] {
