@@ -1997,6 +1997,40 @@ mod stack_tests {
     }
 
     #[test]
+    fn a_run_stopped_by_its_facet_cap_brackets_the_exact_value() {
+        let (mut capped, mut closed) = (0, 0);
+        for seed in 0..24 {
+            let set = SupportSet::hull(&stack(seed));
+            for target in [Target::BallPerBody { block: 6 }, Target::Ball] {
+                let exact = run(&set, &target, &Tolerance::default(), None);
+                if !exact.closure {
+                    continue;
+                }
+                closed += 1;
+                assert!(exact.bounds.exact, "{seed}: {:?}", exact.bounds);
+                let v = exact.bounds.value;
+                let tol = Tolerance {
+                    max_facets: 100,
+                    ..Tolerance::default()
+                };
+                let r = run(&set, &target, &tol, None);
+                let b = &r.bounds;
+                assert!(
+                    b.lower <= v * (1.0 + 1e-9) && v <= b.upper * (1.0 + 1e-9),
+                    "{seed}: {b:?} against {v}"
+                );
+                if !b.exact {
+                    capped += 1;
+                }
+            }
+        }
+        assert!(
+            closed >= 8 && capped * 2 >= closed,
+            "runs in closure {closed}, stopped by the cap {capped}"
+        );
+    }
+
+    #[test]
     fn two_box_stacks_give_bracketing_bounds() {
         let mut rng = ChaCha8Rng::seed_from_u64(18);
         let mut closed = 0;
