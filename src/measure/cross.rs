@@ -52,7 +52,7 @@ pub struct AxisShots {
 }
 
 /// The axis direction `s·e_i` of entry `n` of [`AxisShots`].
-fn axis_direction(d: usize, n: usize) -> DVector<f64> {
+pub(super) fn axis_direction(d: usize, n: usize) -> DVector<f64> {
     let mut q = DVector::zeros(d);
     q[n / 2] = if n % 2 == 0 { 1.0 } else { -1.0 };
     q
@@ -120,19 +120,18 @@ impl AxisShots {
                 }
             }
         }
-        let lower = if self.reach.iter().all(|&m| m > 0.0) {
-            let inv = |m: f64| 1.0 / (m * m);
-            let h = match block {
-                None => self.reach.iter().map(|&m| inv(m)).sum::<f64>().sqrt(),
-                Some(b) => self
+        let lower = match block {
+            None => self.ball_radius(),
+            Some(b) if self.reach.iter().all(|&m| m > 0.0) => {
+                let inv = |m: f64| 1.0 / (m * m);
+                let h: f64 = self
                     .reach
                     .chunks(b)
                     .map(|c| c.iter().map(|&m| inv(m)).sum::<f64>().sqrt())
-                    .sum(),
-            };
-            (1.0 / h - self.delta).max(0.0)
-        } else {
-            0.0
+                    .sum();
+                (1.0 / h - self.delta).max(0.0)
+            }
+            Some(_) => 0.0,
         };
         Some(Bounds::new(lower, upper, 2 * d, METHOD))
     }

@@ -154,8 +154,7 @@ pub fn section_bounds_from(
     // whole target.
     let mut axis_points: Vec<Vec<(Vec<f64>, f64)>> = vec![Vec::new(); k];
     for (n, (x, z)) in axis.points.iter().zip(&axis.duals).enumerate() {
-        let mut q = DVector::zeros(d);
-        q[n / 2] = if n % 2 == 0 { 1.0 } else { -1.0 };
+        let q = cross::axis_direction(d, n);
         keep(sh.dual_bound(z, &q, target), &mut upper, &mut best_dir);
         let j = n / 2 / block;
         axis_points[j].push(split(x, j, block));
@@ -223,24 +222,10 @@ pub fn section_bounds_from(
         starts.push(DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)));
     }
     for start in starts {
-        let mut y = start;
-        let mut last = f64::INFINITY;
-        for _ in 0..ASCENT_STEPS {
-            let z = target_argmax(target, &y);
-            if z.norm() == 0.0 || !z.iter().all(|v| v.is_finite()) {
-                break;
-            }
-            let shot = sh.shoot(&z)?;
-            let Some((v, ny)) = sh.dual_bound(&shot.dual, &z, target) else {
-                break;
-            };
-            keep(Some((v, ny.clone())), &mut upper, &mut best_dir);
-            if v >= last * (1.0 - 1e-9) {
-                break;
-            }
-            last = v;
-            y = ny;
-        }
+        dual_ascent(sh, target, start, ASCENT_STEPS, |v, y| {
+            keep(Some((v, y.clone())), &mut upper, &mut best_dir);
+            false
+        })?;
     }
     Ok(Some(Bounds::new(
         lower,
@@ -248,6 +233,38 @@ pub fn section_bounds_from(
         sh.lps() - lps_before,
         METHOD,
     )))
+}
+
+/// One dual ascent (see the module docs) from the direction `start`: the ray toward the
+/// point of `L` maximizing the current direction, its dual `y` the next direction, at most
+/// `steps` LPs. Each bound `h_P(y)/h_L(y)` goes to `visit` with its `y`; the ascent ends
+/// when `visit` returns true, when a bound does not improve on the last, or when the
+/// target's point degenerates (zero or not finite).
+pub fn dual_ascent(
+    sh: &mut RayShooter,
+    target: &Target,
+    start: DVector<f64>,
+    steps: usize,
+    mut visit: impl FnMut(f64, &DVector<f64>) -> bool,
+) -> Result<(), MeasureError> {
+    let mut y = start;
+    let mut last = f64::INFINITY;
+    for _ in 0..steps {
+        let z = target_argmax(target, &y);
+        if z.norm() == 0.0 || !z.iter().all(|v| v.is_finite()) {
+            break;
+        }
+        let shot = sh.shoot(&z)?;
+        let Some((v, ny)) = sh.dual_bound(&shot.dual, &z, target) else {
+            break;
+        };
+        if visit(v, &ny) || v >= last * (1.0 - 1e-9) {
+            break;
+        }
+        last = v;
+        y = ny;
+    }
+    Ok(())
 }
 
 /// Keeps the smaller upper bound and its direction.

@@ -832,42 +832,32 @@ impl BadFacetOracle for EngineOracle {
         toward: &[&DVector<f64>],
         threshold: f64,
     ) -> Option<BadFacet> {
-        use crate::measure::ball::target_argmax;
-        use crate::measure::{engine::SupportSet, polytope::RayShooter};
+        use crate::measure::{engine::SupportSet, polytope::RayShooter, sections::dual_ascent};
         let d = points.first()?.len();
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
         let set = SupportSet::hull(&owned);
         let target = self.gauge.to_target();
         let mut sh = RayShooter::new(&set);
         for w in toward.iter().filter(|w| w.len() == d).take(REFUTE_RAYS) {
-            let mut z = target_argmax(&target, w);
-            let mut last = f64::INFINITY;
-            for _ in 0..REFUTE_STEPS {
-                if !(z.norm() > 0.0 && z.iter().all(|v| v.is_finite())) {
-                    break;
-                }
-                let Ok(shot) = sh.shoot(&z) else {
-                    return None;
-                };
-                let Some((v, y)) = sh.dual_bound(&shot.dual, &z, &target) else {
-                    break;
-                };
+            let mut below: Option<DVector<f64>> = None;
+            let visit = |v: f64, y: &DVector<f64>| {
                 if v < threshold {
-                    let normal = &y / y.norm();
-                    let offset = set.support_value(normal.as_slice());
-                    return Some(BadFacet {
-                        key: self.gauge.key(&normal, offset),
-                        normal,
-                        offset,
-                        confirmed: false,
-                        lower: 0.0,
-                    });
+                    below = Some(y.clone());
                 }
-                if v >= last * (1.0 - 1e-9) {
-                    break;
-                }
-                last = v;
-                z = target_argmax(&target, &y);
+                below.is_some()
+            };
+            // A failed LP proves nothing: the engine answers.
+            dual_ascent(&mut sh, &target, (*w).clone(), REFUTE_STEPS, visit).ok()?;
+            if let Some(y) = below {
+                let normal = &y / y.norm();
+                let offset = set.support_value(normal.as_slice());
+                return Some(BadFacet {
+                    key: self.gauge.key(&normal, offset),
+                    normal,
+                    offset,
+                    confirmed: false,
+                    lower: 0.0,
+                });
             }
         }
         None
