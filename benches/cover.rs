@@ -44,7 +44,7 @@ use clampwise::part::primitive::cuboid;
 use clampwise::synth::cover::faces::{contact_candidates, l_bracket_mesh, sample_boundary};
 use clampwise::synth::cover::oracle::recheck_quality;
 use clampwise::synth::cover::{
-    self, greedy_cover, Candidates, CoverMeasure, CoverOptions, ExpandingOracle, Gauge,
+    self, greedy_cover, Candidates, CoverMeasure, CoverOptions, ExpandingOracle, Target,
 };
 use clampwise::wrench::{BodyFrame, ContactModel, FrictionOptions};
 use nalgebra::Vector3;
@@ -140,7 +140,7 @@ fn main() {
             two_bodies(n, 1)
         };
         let all: Vec<usize> = (0..cands.len()).collect();
-        let rho_u = cover::quality(&cands, &all, &Gauge::Ball).expect("the engine does not fail");
+        let rho_u = cover::quality(&cands, &all, &Target::Ball).expect("the engine does not fail");
         let target = 0.5 * rho_u;
         let t0 = Instant::now();
         let r = cover::min_cover(
@@ -154,7 +154,7 @@ fn main() {
         )
         .expect("valid request");
         let t_cover = t0.elapsed().as_secs_f64();
-        let q = recheck_quality(&cands.points_of(&r.indices), &Gauge::Ball, Some(target))
+        let q = recheck_quality(&cands.points_of(&r.indices), &Target::Ball, Some(target))
             .expect("the ball needs no LP")
             .0;
         let greedy_max = if greedy_all {
@@ -165,12 +165,12 @@ fn main() {
             3_000
         };
         let (tg, gs, gq) = if n <= greedy_max && !ours_only {
-            let o = ExpandingOracle::new(Gauge::Ball);
+            let o = ExpandingOracle::new(Target::Ball);
             let t1 = Instant::now();
             let g = greedy_cover(&cands, &o, Some(target), None)
                 .expect("the expanding oracle does not fail");
             let tg = t1.elapsed().as_secs_f64();
-            let gq = recheck_quality(&cands.points_of(&g.indices), &Gauge::Ball, Some(target))
+            let gq = recheck_quality(&cands.points_of(&g.indices), &Target::Ball, Some(target))
                 .expect("the ball needs no LP")
                 .0;
             (

@@ -145,10 +145,10 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
     };
     // Recompute the quality of the returned cover from scratch with the measures module.
-    let gauge = measure.gauge(&cands).map_err(usage)?;
+    let target = measure.target(&cands).map_err(usage)?;
     let (quality, quality_exact) = if res.found {
         let (q, exact) =
-            recheck_quality(&cands.points_of(&res.indices), &gauge, Some(res.quality))?;
+            recheck_quality(&cands.points_of(&res.indices), &target, Some(res.quality))?;
         (cover::finite(q), exact)
     } else {
         (0.0, true)
@@ -157,7 +157,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         cover::finite(
             recheck_quality(
                 &cands.points_of(&res.indices_before_pruning),
-                &gauge,
+                &target,
                 Some(res.quality_before_pruning),
             )?
             .0,

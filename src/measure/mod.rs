@@ -50,6 +50,7 @@ pub(crate) mod testing;
 
 use nalgebra::DVector;
 
+use crate::wrench::tolerance::{GAUGE_ZERO, SEE_TOL};
 use crate::wrench::WrenchSystem;
 
 pub use ball::{largest_scale, largest_scale_points, largest_scale_points_until};
@@ -99,6 +100,27 @@ pub enum Target {
     /// With each `V_j` in its own body block this is the direct sum of §2.2 (the nasty
     /// target of an assembly) without enumerating the product of vertex sets.
     PolytopeSum(Vec<Vec<DVector<f64>>>),
+}
+
+impl Target {
+    /// The support function `h_L(u)` ([`ball::target_support`]).
+    pub fn support(&self, u: &DVector<f64>) -> f64 {
+        ball::target_support(self, u)
+    }
+
+    /// The scale `b / h_L(a)` of `L` that touches the hyperplane `a·x = b`: `+∞` when the
+    /// hyperplane does not constrain `L` (`h_L(a) ≤` [`GAUGE_ZERO`], `b ≥ −`[`SEE_TOL`]),
+    /// `−∞` when it cuts off the origin and does not constrain `L`.
+    pub fn key(&self, a: &DVector<f64>, b: f64) -> f64 {
+        let h = self.support(a);
+        if h > GAUGE_ZERO {
+            b / h
+        } else if b >= -SEE_TOL {
+            f64::INFINITY
+        } else {
+            f64::NEG_INFINITY
+        }
+    }
 }
 
 /// When the engine may stop.

@@ -6,7 +6,7 @@ use clampwise::synth::cover::faces::{contact_candidates, sample_boundary};
 use clampwise::synth::cover::find_cover::{find_cover, Mode};
 use clampwise::synth::cover::{
     self, exhaustive_max_scale, exhaustive_min_cover, greedy_cover,
-    oracle::Gauge,
+    oracle::Target,
     oracle::{measure_quality, recheck_quality},
     Candidates, CoverMeasure, CoverOptions, ExpandingOracle, OracleKind,
 };
@@ -18,12 +18,12 @@ use rand_chacha::ChaCha8Rng;
 use crate::common::{clampwise, stderr, stdout};
 
 /// `ρ_L` recomputed from scratch by the measures module's engine (not the cover code).
-fn recheck(c: &Candidates, idx: &[usize], gauge: &Gauge) -> f64 {
-    if matches!(gauge, Gauge::Polytope(_)) {
-        return measure_quality(&c.points_of(idx), gauge).unwrap();
+fn recheck(c: &Candidates, idx: &[usize], target: &Target) -> f64 {
+    if matches!(target, Target::Polytope(_)) {
+        return measure_quality(&c.points_of(idx), target).unwrap();
     }
     let pts: Vec<DVector<f64>> = c.points_of(idx).into_iter().cloned().collect();
-    largest_scale_points(&pts, &gauge.to_target(), &Tolerance::default())
+    largest_scale_points(&pts, target, &Tolerance::default())
         .bounds
         .lower
 }
@@ -87,17 +87,17 @@ fn min_cover_stays_within_4cdlnc_of_the_exhaustive_optimum() {
             let n = if d == 3 { 12 } else { 16 };
             let cands = make(n, 100 + inst);
             let all: Vec<usize> = (0..n).collect();
-            let rho_u = recheck(&cands, &all, &Gauge::Ball);
+            let rho_u = recheck(&cands, &all, &Target::Ball);
             if rho_u <= 1e-6 {
                 continue;
             }
             let target = 0.7 * rho_u;
-            let o = ExpandingOracle::new(Gauge::Ball);
+            let o = ExpandingOracle::new(Target::Ball);
             let star = exhaustive_min_cover(&cands, &o, target)
                 .unwrap()
                 .expect("U covers");
             let c_star = star.len();
-            assert!(recheck(&cands, &star, &Gauge::Ball) >= target * (1.0 - 1e-9));
+            assert!(recheck(&cands, &star, &Target::Ball) >= target * (1.0 - 1e-9));
             for seed in 0..3 {
                 let r = cover::min_cover(
                     &cands,
@@ -107,10 +107,10 @@ fn min_cover_stays_within_4cdlnc_of_the_exhaustive_optimum() {
                 )
                 .unwrap();
                 assert!(r.found);
-                let q = recheck(&cands, &r.indices, &Gauge::Ball);
+                let q = recheck(&cands, &r.indices, &Target::Ball);
                 assert!(q >= target * (1.0 - 1e-9), "quality {q} < target {target}");
                 assert!((q - r.quality).abs() < 1e-7, "{q} vs {}", r.quality);
-                let q_before = recheck(&cands, &r.indices_before_pruning, &Gauge::Ball);
+                let q_before = recheck(&cands, &r.indices_before_pruning, &Target::Ball);
                 assert!(q_before >= target * (1.0 - 1e-9));
                 assert!(r.indices.len() >= c_star);
                 assert!(
@@ -146,13 +146,13 @@ fn max_scale_reaches_the_exhaustive_optimum_of_seven_fingers_on_a_cube() {
     let (cands, best) = (0..20u64)
         .find_map(|s| {
             let c = cube_points(14, 500 + s);
-            let o = ExpandingOracle::new(Gauge::Ball);
+            let o = ExpandingOracle::new(Target::Ball);
             let (set, q) = exhaustive_max_scale(&c, &o, 7).unwrap()?;
             (q > 1e-6).then_some((c, (set, q)))
         })
         .expect("a sample of 14 cube points with a closure 7-subset");
     let (opt_set, rho_star) = best;
-    assert!((recheck(&cands, &opt_set, &Gauge::Ball) - rho_star).abs() < 1e-7);
+    assert!((recheck(&cands, &opt_set, &Target::Ball) - rho_star).abs() < 1e-7);
     for seed in 0..3 {
         let r = cover::max_scale(
             &cands,
@@ -161,7 +161,7 @@ fn max_scale_reaches_the_exhaustive_optimum_of_seven_fingers_on_a_cube() {
             &CoverOptions::with_seed(seed),
         )
         .unwrap();
-        let q = recheck(&cands, &r.indices, &Gauge::Ball);
+        let q = recheck(&cands, &r.indices, &Target::Ball);
         assert!(
             q >= rho_star - 1e-9,
             "MaxScale reached {q} < ρ*(7) = {rho_star}"
@@ -181,7 +181,7 @@ fn max_scale_with_real_sampling_reaches_rho_star_in_r3() {
         .map(|_| DVector::from_fn(3, |_, _| rng.random_range(-1.0..1.0)).normalize())
         .collect();
     let cands = Candidates::from_points(3, pts).unwrap();
-    let o = ExpandingOracle::new(Gauge::Ball);
+    let o = ExpandingOracle::new(Target::Ball);
     let (_, rho_star) = exhaustive_max_scale(&cands, &o, 4).unwrap().unwrap();
     assert!(rho_star > 0.0);
     for seed in 0..2 {
@@ -190,7 +190,7 @@ fn max_scale_with_real_sampling_reaches_rho_star_in_r3() {
         let out = find_cover(&cands, &o, 4, Mode::MaxScale, &opts, &mut rng).unwrap();
         let best = out.cover.expect("MaxScale keeps its best sample");
         assert!(best.len() < cands.len(), "a proper subset: {}", best.len());
-        let q = recheck(&cands, &best, &Gauge::Ball);
+        let q = recheck(&cands, &best, &Target::Ball);
         assert!(q >= rho_star - 1e-9, "best sample {q} < {rho_star}");
         let r = cover::max_scale(
             &cands,
@@ -199,7 +199,7 @@ fn max_scale_with_real_sampling_reaches_rho_star_in_r3() {
             &CoverOptions::with_seed(seed),
         )
         .unwrap();
-        let q = recheck(&cands, &r.indices, &Gauge::Ball);
+        let q = recheck(&cands, &r.indices, &Target::Ball);
         eprintln!(
             "MaxScale c=4: ρ* = {rho_star:.4}, found {q:.4} with {} (before pruning {}), {} iterations ({} successful, limit {})",
             r.indices.len(),
@@ -216,13 +216,13 @@ fn max_scale_with_real_sampling_reaches_rho_star_in_r3() {
 fn greedy_baseline_and_randomized_cover_both_reach_the_target() {
     let cands = cube_points(60, 7);
     let all: Vec<usize> = (0..cands.len()).collect();
-    let rho_u = recheck(&cands, &all, &Gauge::Ball);
+    let rho_u = recheck(&cands, &all, &Target::Ball);
     assert!(rho_u > 0.0);
     let target = 0.6 * rho_u;
-    let o = ExpandingOracle::new(Gauge::Ball);
+    let o = ExpandingOracle::new(Target::Ball);
     let g = greedy_cover(&cands, &o, Some(target), None).unwrap();
     assert!(g.reached);
-    assert!(recheck(&cands, &g.indices, &Gauge::Ball) >= target * (1.0 - 1e-9));
+    assert!(recheck(&cands, &g.indices, &Target::Ball) >= target * (1.0 - 1e-9));
     assert!(g.seed_size >= 1 && g.seed_size <= g.order.len());
     let r = cover::min_cover(
         &cands,
@@ -231,7 +231,7 @@ fn greedy_baseline_and_randomized_cover_both_reach_the_target() {
         &CoverOptions::with_seed(1),
     )
     .unwrap();
-    assert!(recheck(&cands, &r.indices, &Gauge::Ball) >= target * (1.0 - 1e-9));
+    assert!(recheck(&cands, &r.indices, &Target::Ball) >= target * (1.0 - 1e-9));
     eprintln!(
         "n=60 cube: greedy {} (seed {}), randomized {} (before pruning {})",
         g.indices.len(),
@@ -249,8 +249,8 @@ fn polytope_measures_agree_between_oracles() {
         CoverMeasure::Task(vec![DVector::from_vec(vec![0.0, 0.0, -1.0, 0.2, 0.0, 0.0])]),
     ] {
         let all: Vec<usize> = (0..cands.len()).collect();
-        let gauge = measure.gauge(&cands).unwrap();
-        let rho_u = recheck(&cands, &all, &gauge);
+        let l_set = measure.target(&cands).unwrap();
+        let rho_u = recheck(&cands, &all, &l_set);
         assert!(rho_u > 0.0, "{}", measure.name());
         let target = 0.5 * rho_u;
         for kind in [OracleKind::Expanding, OracleKind::LpRay, OracleKind::Engine] {
@@ -259,7 +259,7 @@ fn polytope_measures_agree_between_oracles() {
                 ..CoverOptions::with_seed(2)
             };
             let r = cover::min_cover(&cands, &measure, target, &opts).unwrap();
-            let q = recheck(&cands, &r.indices, &gauge);
+            let q = recheck(&cands, &r.indices, &l_set);
             assert!(
                 q >= target * (1.0 - 1e-6),
                 "{} {kind:?}: {q} < {target}",
@@ -292,14 +292,14 @@ fn two_bodies_in_r12_with_ball_k() {
     assert_eq!(cands.dim, 12);
     let all: Vec<usize> = (0..cands.len()).collect();
     for measure in [CoverMeasure::Ball, CoverMeasure::BallK { block: 6 }] {
-        let gauge = measure.gauge(&cands).unwrap();
+        let l_set = measure.target(&cands).unwrap();
         // Exact values in ℝ¹² are expensive: the cover code's certified lower bound for U,
         // and the measures engine's early stop to certify the cover.
-        let rho_u = cover::quality(&cands, &all, &gauge).unwrap();
+        let rho_u = cover::quality(&cands, &all, &l_set).unwrap();
         assert!(rho_u > 0.0);
         let target = 0.5 * rho_u;
         let r = cover::min_cover(&cands, &measure, target, &CoverOptions::with_seed(3)).unwrap();
-        let (q, _) = recheck_quality(&cands.points_of(&r.indices), &gauge, Some(target)).unwrap();
+        let (q, _) = recheck_quality(&cands.points_of(&r.indices), &l_set, Some(target)).unwrap();
         assert!(q >= target * (1.0 - 1e-9), "{q} < {target}");
         // A frictional candidate is never split: each index is a whole contact.
         assert!(r.indices.iter().all(|&i| i < 24));
@@ -332,7 +332,7 @@ fn cli_is_deterministic_and_rechecks_quality() {
     let cands = cube_points(50, 11);
     let path = write_wrenches(dir.path(), &cands);
     let all: Vec<usize> = (0..cands.len()).collect();
-    let target = 0.5 * recheck(&cands, &all, &Gauge::Ball);
+    let target = 0.5 * recheck(&cands, &all, &Target::Ball);
     let t = format!("{target}");
     let p = path.to_str().unwrap();
     let run = |seed: &str| {
@@ -370,7 +370,7 @@ fn cli_is_deterministic_and_rechecks_quality() {
             .collect();
         assert_eq!(v["size"].as_u64().unwrap() as usize, idx.len());
         let q = v["quality"].as_f64().unwrap();
-        assert!((recheck(&cands, &idx, &Gauge::Ball) - q).abs() < 1e-9);
+        assert!((recheck(&cands, &idx, &Target::Ball) - q).abs() < 1e-9);
         assert!(q >= target * (1.0 - 1e-9));
         assert_eq!(v["dim"], 6);
     }
@@ -456,7 +456,7 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
     use clampwise::synth::cover::faces::face_cover;
     let mesh = clampwise::synth::cover::faces::l_bracket_mesh();
     let frame = BodyFrame::of_mesh(&mesh);
-    let o = ExpandingOracle::new(Gauge::Ball);
+    let o = ExpandingOracle::new(Target::Ball);
     let c = 8;
     let mut face_q = Vec::new();
     let mut sample_q = Vec::new();
@@ -466,7 +466,7 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
         let f = face_cover(
             &mesh,
             &frame,
-            &Gauge::Ball,
+            &Target::Ball,
             &o,
             c,
             None,
@@ -521,7 +521,7 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        let q = measure_quality(&refs, &Gauge::Ball).unwrap();
+        let q = measure_quality(&refs, &Target::Ball).unwrap();
         assert!((q - f.quality).abs() < 1e-7, "{q} vs {}", f.quality);
         face_q.push(q);
         // The fixed sample: as many boundary points as the part has triangles × 4.
@@ -543,7 +543,7 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
             &CoverOptions::with_seed(seed),
         )
         .unwrap();
-        sample_q.push(recheck(&cands, &r.indices, &Gauge::Ball));
+        sample_q.push(recheck(&cands, &r.indices, &Target::Ball));
     }
     eprintln!(
         "MaxScale c = {c} on the L-bracket: faces {face_q:?} ({face_secs:.2} s), fixed sample {sample_q:?}"

@@ -40,7 +40,7 @@ use serde::Serialize;
 
 use super::find_cover::prune;
 use super::oracle::{BadFacetOracle, OracleAnswer, OracleResult, SEE_TOL};
-use super::{quality, size_bound, Candidates, CoverError, CoverOptions, Gauge};
+use super::{quality, size_bound, Candidates, CoverError, CoverOptions, Target};
 use crate::part::mesh::TriMesh;
 use crate::wrench::{BodyFrame, Contact, ContactModel, FrictionOptions, Space, WrenchSystem};
 
@@ -305,7 +305,7 @@ pub struct FaceCoverResult {
 pub fn face_cover(
     mesh: &TriMesh,
     frame: &BodyFrame,
-    gauge: &Gauge,
+    l_set: &Target,
     oracle: &dyn BadFacetOracle,
     c: usize,
     target: Option<f64>,
@@ -453,7 +453,7 @@ pub fn face_cover(
         });
     };
     let all: Vec<usize> = (0..cands.len()).collect();
-    let q_all = quality(&cands, &all, gauge)?;
+    let q_all = quality(&cands, &all, l_set)?;
     let keep = match target {
         Some(t) => t,
         None => q_all - super::QUALITY_SLACK * (1.0 + q_all.abs()),
@@ -464,7 +464,7 @@ pub fn face_cover(
     } else {
         all
     };
-    let q = quality(&cands, &kept, gauge)?;
+    let q = quality(&cands, &kept, l_set)?;
     Ok(FaceCoverResult {
         found,
         size_before_pruning: contacts.len(),
@@ -517,11 +517,11 @@ mod tests {
     fn faces_maxscale_finds_a_closure_grasp_of_a_box() {
         let mesh = cuboid(Vector3::new(2.0, 2.0, 2.0));
         let frame = BodyFrame::of_mesh(&mesh);
-        let o = ExpandingOracle::new(Gauge::Ball);
+        let o = ExpandingOracle::new(Target::Ball);
         let r = face_cover(
             &mesh,
             &frame,
-            &Gauge::Ball,
+            &Target::Ball,
             &o,
             7,
             None,

@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::oracle::{
-    BadFacet, BadFacetOracle, Gauge, OracleAnswer, OracleResult, EXACT_RECHECK_MAX_DIM, SEE_TOL,
+    BadFacet, BadFacetOracle, OracleAnswer, OracleResult, Target, EXACT_RECHECK_MAX_DIM, SEE_TOL,
 };
 use super::{
     finite, size_bound, Candidates, CoverError, CoverOptions, CoverResult, RoundReport,
@@ -350,10 +350,10 @@ pub fn cover_sizes(d: usize, n: usize, max_group: usize) -> Vec<usize> {
 type FoundCover = (Vec<usize>, Vec<usize>, Vec<Vec<usize>>);
 
 /// OPTIMAL COVER with pruning: see [`super::min_cover`]. Every quality in the result is
-/// `oracle`'s (the oracle's own target; `_gauge` is the same set, kept for the callers).
+/// `oracle`'s (the oracle's own target; `_target` is the same set, kept for the callers).
 pub fn optimal_cover(
     cands: &Candidates,
-    _gauge: &Gauge,
+    _target: &Target,
     oracle: &dyn BadFacetOracle,
     target: f64,
     opts: &CoverOptions,
@@ -427,7 +427,7 @@ pub fn optimal_cover(
 /// sample can have, and FIND COVER's iterations are skipped; pruning does the choosing.
 pub fn max_scale_cover(
     cands: &Candidates,
-    _gauge: &Gauge,
+    _target: &Target,
     oracle: &dyn BadFacetOracle,
     size: usize,
     opts: &CoverOptions,
@@ -764,23 +764,23 @@ mod tests {
     fn an_oracle_failure_reaches_the_caller_at_every_stage() {
         let pts = crate::measure::testing::random_points(&mut ChaCha8Rng::seed_from_u64(3), 40, 6);
         let cands = Candidates::from_points(6, pts).unwrap();
-        let gauge = Gauge::Ball;
+        let target = Target::Ball;
         let failing = |ok| FailingOracle {
             ok,
             calls: Default::default(),
-            inner: super::super::EngineOracle::new(Gauge::Ball),
+            inner: super::super::EngineOracle::new(Target::Ball),
         };
         let all: Vec<usize> = (0..cands.len()).collect();
-        let rho = super::super::quality(&cands, &all, &gauge).unwrap();
+        let rho = super::super::quality(&cands, &all, &target).unwrap();
         assert!(rho > 0.0);
         let opts = CoverOptions::with_seed(1);
         // Fail at the first query, after the check of U, and deep in the pruning.
         let mut stages = 0;
         for ok in [0, 1, 5, 20, 60] {
             let o = failing(ok);
-            let r = optimal_cover(&cands, &gauge, &o, 0.5 * rho, &opts);
+            let r = optimal_cover(&cands, &target, &o, 0.5 * rho, &opts);
             let o2 = failing(ok);
-            let m = max_scale_cover(&cands, &gauge, &o2, 7, &opts);
+            let m = max_scale_cover(&cands, &target, &o2, 7, &opts);
             let o3 = failing(ok);
             let g = super::super::greedy_cover(&cands, &o3, Some(0.5 * rho), None);
             let calls = o.calls.load(std::sync::atomic::Ordering::SeqCst);

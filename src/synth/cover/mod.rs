@@ -52,8 +52,8 @@ pub use baselines::{
 };
 pub use find_cover::{exchange, find_cover, polish, prune, FindCoverOutcome, Mode};
 pub use oracle::{
-    BadFacetOracle, EngineOracle, ExpandingOracle, Gauge, LpRayOracle, OracleAnswer, OracleFailure,
-    OracleResult,
+    BadFacetOracle, EngineOracle, ExpandingOracle, LpRayOracle, OracleAnswer, OracleFailure,
+    OracleResult, Target,
 };
 
 /// The constant `k` of the success test `w(U_F) ≤ w(U)/(kc)`: the thesis's k = 2
@@ -196,20 +196,20 @@ impl CoverMeasure {
     }
 
     /// The support-function description of `L` for these candidates.
-    pub fn gauge(&self, cands: &Candidates) -> Result<Gauge, CoverError> {
+    pub fn target(&self, cands: &Candidates) -> Result<Target, CoverError> {
         let d = cands.dim;
         Ok(match self {
-            CoverMeasure::Ball => Gauge::Ball,
+            CoverMeasure::Ball => Target::Ball,
             CoverMeasure::BallK { block } => {
                 if *block == 0 || d % block != 0 {
                     return Err(CoverError::Parameter(format!(
                         "ball-k: block size {block} does not divide the dimension {d}"
                     )));
                 }
-                Gauge::BallPerBody { block: *block }
+                Target::BallPerBody { block: *block }
             }
             CoverMeasure::Nasty => {
-                Gauge::Polytope(cands.groups.iter().flatten().map(|p| -p).collect())
+                Target::Polytope(cands.groups.iter().flatten().map(|p| -p).collect())
             }
             CoverMeasure::Task(loads) => {
                 if loads.is_empty() {
@@ -222,9 +222,9 @@ impl CoverMeasure {
                         )));
                     }
                 }
-                Gauge::Polytope(loads.iter().map(|l| -l).collect())
+                Target::Polytope(loads.iter().map(|l| -l).collect())
             }
-            CoverMeasure::Axes => Gauge::Polytope(
+            CoverMeasure::Axes => Target::Polytope(
                 (0..2 * d)
                     .map(|i| {
                         let mut v = DVector::zeros(d);
@@ -288,12 +288,15 @@ impl CoverOptions {
     }
 }
 
-/// The oracle for `gauge` under `kind`.
-pub fn make_oracle(gauge: &Gauge, kind: OracleKind) -> Result<Box<dyn BadFacetOracle>, CoverError> {
-    Ok(match (kind, gauge) {
+/// The oracle for `target` under `kind`.
+pub fn make_oracle(
+    target: &Target,
+    kind: OracleKind,
+) -> Result<Box<dyn BadFacetOracle>, CoverError> {
+    Ok(match (kind, target) {
         (OracleKind::Expanding, g) => Box::new(ExpandingOracle::new(g.clone())),
         (OracleKind::Engine, g) => Box::new(EngineOracle::new(g.clone())),
-        (OracleKind::LpRay, Gauge::Polytope(vs)) => Box::new(LpRayOracle {
+        (OracleKind::LpRay, Target::Polytope(vs)) => Box::new(LpRayOracle {
             vertices: vs.clone(),
         }),
         (OracleKind::LpRay, _) => {
@@ -361,9 +364,9 @@ pub struct CoverResult {
 /// `ρ_L(conv C)` for the candidates `indices`, computed from scratch with the engine
 /// (exact: the confirmed nearest facet). Non-closure gives a value ≤ 0; the result is
 /// always finite (clamped to ±1e300).
-pub fn quality(cands: &Candidates, indices: &[usize], gauge: &Gauge) -> OracleResult<f64> {
+pub fn quality(cands: &Candidates, indices: &[usize], target: &Target) -> OracleResult<f64> {
     let pts = cands.points_of(indices);
-    Ok(finite(EngineOracle::new(gauge.clone()).quality(&pts)?))
+    Ok(finite(EngineOracle::new(target.clone()).quality(&pts)?))
 }
 
 /// Clamps ±∞ to ±1e300 (JSON has no infinities).
@@ -394,9 +397,9 @@ pub fn min_cover(
             "the quality target must be a finite number > 0 (got {target})"
         )));
     }
-    let gauge = measure.gauge(cands)?;
-    let oracle = make_oracle(&gauge, opts.oracle)?;
-    find_cover::optimal_cover(cands, &gauge, oracle.as_ref(), target, opts)
+    let l_set = measure.target(cands)?;
+    let oracle = make_oracle(&l_set, opts.oracle)?;
+    find_cover::optimal_cover(cands, &l_set, oracle.as_ref(), target, opts)
 }
 
 /// MaxScale-L: the best quality found with FIND COVER for cover size `size` (the cover
@@ -412,7 +415,7 @@ pub fn max_scale(
             "the cover size must be at least 1".into(),
         ));
     }
-    let gauge = measure.gauge(cands)?;
-    let oracle = make_oracle(&gauge, opts.oracle)?;
-    find_cover::max_scale_cover(cands, &gauge, oracle.as_ref(), size, opts)
+    let target = measure.target(cands)?;
+    let oracle = make_oracle(&target, opts.oracle)?;
+    find_cover::max_scale_cover(cands, &target, oracle.as_ref(), size, opts)
 }

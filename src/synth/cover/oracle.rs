@@ -10,67 +10,25 @@
 //!   `ρ₀·L`: a cover, certified by `Q`'s vertices. When the support query of `R` in
 //!   direction `a` returns no point beyond the facet (`h_R(a) − b ≤` [`CONFIRM_TOL`]), the
 //!   facet is a *confirmed* facet of `conv R`, spanned by `d` points of `R`, and, being the
-//!   minimum over `Q ⊇`-bounds, it is the facet of `conv R` nearest in the `L`-gauge: its
+//!   minimum over `Q ⊇`-bounds, it is the facet of `conv R` nearest in the `L`-target: its
 //!   key is exactly `ρ_L(conv R)`. Only the part of `conv R` near that facet is built.
 //! - [`LpRayOracle`] (polytope `L` given by vertices, the thesis's own method, §4.3
 //!   MinCover-P / MaxScale-P): one ray-shooting LP per vertex `q` of `L`, solved with
 //!   Clarabel; the LP gives `λ_R(q) = max{λ : λq ∈ conv R}` and its dual the facet hit by
 //!   the ray. It is the twin of the expanding oracle in the tests.
 //!
-//! `L` is described by its support function ([`Gauge`]): the unit ball `h(a) = |a|`, the
-//! direct sum of one unit ball per body `h(a) = Σⱼ |a_j|` (blocks of 3 or 6), or a polytope
-//! `conv(V ∪ {0})`, `h(a) = max(0, maxᵥ a·v)`. Any dimension.
+//! `L` is the measures module's [`Target`], the one name for "which set L" across measure,
+//! cover and plan: the unit ball `h(a) = |a|`, the direct sum of one unit ball per body
+//! `h(a) = Σⱼ |a_j|` (blocks of 3 or 6), or a polytope given by vertices whose directions
+//! with `h(a) ≤ 0` constrain nothing (so `conv(V ∪ {0})` is covered). Any dimension.
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use nalgebra::DVector;
 
+pub use crate::measure::Target;
 pub use crate::wrench::tolerance::{CONFIRM_TOL, GAUGE_ZERO, RANK_TOL, SEE_TOL};
-
-/// The convex set `L` to be covered, by its support function.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Gauge {
-    /// The unit ball of ℝ^d (`ball`, the residual radius / Ferrari–Canny ε).
-    Ball,
-    /// The direct sum of one unit ball per body block of `block` coordinates (`ball-k`):
-    /// `h(a) = Σⱼ |a_j|`.
-    BallPerBody {
-        /// Block size, 3 (planar) or 6 (spatial).
-        block: usize,
-    },
-    /// `conv(vertices ∪ {0})` (`nasty`, `task`, `axes`).
-    Polytope(Vec<DVector<f64>>),
-}
-
-impl Gauge {
-    /// The support function `h_L(a)`.
-    pub fn support(&self, a: &DVector<f64>) -> f64 {
-        match self {
-            Gauge::Ball => a.norm(),
-            Gauge::BallPerBody { block } => a
-                .as_slice()
-                .chunks(*block)
-                .map(|c| c.iter().map(|x| x * x).sum::<f64>().sqrt())
-                .sum(),
-            Gauge::Polytope(vs) => vs.iter().map(|v| a.dot(v)).fold(0.0, f64::max),
-        }
-    }
-
-    /// The scale `b / h_L(a)` of `L` that touches the hyperplane `a·x = b`: `+∞` when the
-    /// hyperplane does not constrain `L` (`h_L(a) = 0`, `b ≥ 0`), `−∞` when it cuts off the
-    /// origin and `h_L(a) = 0`.
-    pub fn key(&self, a: &DVector<f64>, b: f64) -> f64 {
-        let h = self.support(a);
-        if h > GAUGE_ZERO {
-            b / h
-        } else if b >= -SEE_TOL {
-            f64::INFINITY
-        } else {
-            f64::NEG_INFINITY
-        }
-    }
-}
 
 /// A hyperplane `normal·x = offset` (unit normal) with `conv R` on its negative side.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +60,7 @@ pub enum OracleAnswer {
         support: Vec<usize>,
     },
     /// A hyperplane of `conv R` that `threshold·L` crosses (or, with no threshold, the facet
-    /// nearest in the `L`-gauge, whose key is `ρ_L(conv R)`). `support` as above (the
+    /// nearest in the `L`-target, whose key is `ρ_L(conv R)`). `support` as above (the
     /// vertices of the polytope built), used by pruning.
     Bad {
         /// The facet.
@@ -113,6 +71,20 @@ pub enum OracleAnswer {
 }
 
 impl OracleAnswer {
+    /// The answer for an empty `R` (no closure, no hyperplane): every key `−∞`.
+    pub fn empty_sample() -> OracleAnswer {
+        OracleAnswer::Bad {
+            facet: BadFacet {
+                normal: DVector::zeros(0),
+                offset: f64::NEG_INFINITY,
+                key: f64::NEG_INFINITY,
+                confirmed: false,
+                lower: f64::NEG_INFINITY,
+            },
+            support: vec![],
+        }
+    }
+
     /// A proven lower bound on `ρ_L(conv R)` (exact for a confirmed `Bad` answer).
     pub fn quality(&self) -> f64 {
         match self {
@@ -165,7 +137,7 @@ pub trait BadFacetOracle: Sync {
         threshold: Option<f64>,
     ) -> OracleResult<OracleAnswer>;
     /// The exact scale `ρ_L(conv points)` (no early stop), at most `+∞` for an unbounded
-    /// gauge; used to recompute qualities from scratch.
+    /// target; used to recompute qualities from scratch.
     fn quality(&self, points: &[&DVector<f64>]) -> OracleResult<f64> {
         Ok(self.find_bad_facet(points, None)?.quality())
     }
@@ -210,11 +182,11 @@ pub const REFUTE_STEPS: usize = 3;
 /// from the first five of a member's 45 wrenches).
 pub const REFUTE_RAYS: usize = 5;
 
-/// The expanding-polytope FIND BAD FACET (see the module docs); works for every [`Gauge`].
+/// The expanding-polytope FIND BAD FACET (see the module docs); works for every [`Target`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExpandingOracle {
     /// The target `L`.
-    pub gauge: Gauge,
+    pub target: Target,
     /// Facets the polytope may create before the search answers with its best supporting
     /// hyperplane instead of a confirmed facet (see [`DEFAULT_FACET_BUDGET`]).
     pub facet_budget: usize,
@@ -436,10 +408,10 @@ fn initial_simplex(points: &[&DVector<f64>]) -> Start {
 }
 
 impl ExpandingOracle {
-    /// The oracle for `gauge`.
-    pub fn new(gauge: Gauge) -> Self {
+    /// The oracle for `target`.
+    pub fn new(target: Target) -> Self {
         ExpandingOracle {
-            gauge,
+            target,
             facet_budget: DEFAULT_FACET_BUDGET,
         }
     }
@@ -447,8 +419,8 @@ impl ExpandingOracle {
     fn flat_answer(&self, points: &[&DVector<f64>], n: DVector<f64>) -> OracleAnswer {
         let b = n.dot(points[0]);
         let neg = -&n;
-        let k1 = self.gauge.key(&n, b);
-        let k2 = self.gauge.key(&neg, -b);
+        let k1 = self.target.key(&n, b);
+        let k2 = self.target.key(&neg, -b);
         let (normal, offset, key) = if k2 < k1 { (neg, -b, k2) } else { (n, b, k1) };
         OracleAnswer::Bad {
             facet: BadFacet {
@@ -496,16 +468,7 @@ impl ExpandingOracle {
     /// The expanding polytope on `conv(points)` itself.
     fn run(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
         if points.is_empty() {
-            return OracleAnswer::Bad {
-                facet: BadFacet {
-                    normal: DVector::zeros(0),
-                    offset: f64::NEG_INFINITY,
-                    key: f64::NEG_INFINITY,
-                    confirmed: false,
-                    lower: f64::NEG_INFINITY,
-                },
-                support: vec![],
-            };
+            return OracleAnswer::empty_sample();
         }
         let d = points[0].len();
         let simplex = match initial_simplex(points) {
@@ -527,7 +490,7 @@ impl ExpandingOracle {
                 n = -n;
                 b = -b;
             }
-            let key = self.gauge.key(&n, b);
+            let key = self.target.key(&n, b);
             Some(HFacet {
                 verts: vs,
                 normal: n,
@@ -572,7 +535,7 @@ impl ExpandingOracle {
             let b = facets[fi].offset;
             let (si, h) = argmax_dot(points, &a);
             if h - b <= CONFIRM_TOL * (1.0 + b.abs()) {
-                let k = self.gauge.key(&a, h.max(b));
+                let k = self.target.key(&a, h.max(b));
                 return OracleAnswer::Bad {
                     facet: BadFacet {
                         key: k,
@@ -585,7 +548,7 @@ impl ExpandingOracle {
                 };
             }
             // The supporting hyperplane in direction a: an upper bound on ρ_L(conv R).
-            let ku = self.gauge.key(&a, h);
+            let ku = self.target.key(&a, h);
             if best_up
                 .as_ref()
                 .is_none_or(|u: &(f64, DVector<f64>, f64)| ku < u.0)
@@ -657,7 +620,7 @@ impl ExpandingOracle {
                         // when its key is below the threshold).
                         return OracleAnswer::Bad {
                             facet: BadFacet {
-                                key: self.gauge.key(&a, h),
+                                key: self.target.key(&a, h),
                                 normal: a,
                                 offset: h,
                                 confirmed: false,
@@ -731,8 +694,7 @@ impl BadFacetOracle for LpRayOracle {
     ) -> OracleResult<OracleAnswer> {
         if points.is_empty() {
             // No LP to solve: the empty sample's answer (no closure).
-            return ExpandingOracle::new(Gauge::Polytope(self.vertices.clone()))
-                .find_bad_facet(points, threshold);
+            return Ok(OracleAnswer::empty_sample());
         }
         // The ray-shooting LP is over conv({0} ∪ R) already; one shooter lays out R once.
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
@@ -793,30 +755,18 @@ impl BadFacetOracle for LpRayOracle {
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineOracle {
     /// The target `L`.
-    pub gauge: Gauge,
+    pub target: Target,
     /// The engine's stopping rule: exact by default; a relative gap trades the exactness of
     /// answers without a threshold for time (their lower bounds stay certified).
     pub tolerance: crate::measure::Tolerance,
 }
 
 impl EngineOracle {
-    /// The exact oracle for `gauge`.
-    pub fn new(gauge: Gauge) -> Self {
+    /// The exact oracle for `target`.
+    pub fn new(target: Target) -> Self {
         EngineOracle {
-            gauge,
+            target,
             tolerance: crate::measure::Tolerance::default(),
-        }
-    }
-}
-
-impl Gauge {
-    /// The measures module's target for this gauge.
-    pub fn to_target(&self) -> crate::measure::Target {
-        use crate::measure::Target;
-        match self {
-            Gauge::Ball => Target::Ball,
-            Gauge::BallPerBody { block } => Target::BallPerBody { block: *block },
-            Gauge::Polytope(vs) => Target::Polytope(vs.clone()),
         }
     }
 }
@@ -836,7 +786,7 @@ impl BadFacetOracle for EngineOracle {
         let d = points.first()?.len();
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
         let set = SupportSet::hull(&owned);
-        let target = self.gauge.to_target();
+        let target = &self.target;
         let mut sh = RayShooter::new(&set);
         for w in toward.iter().filter(|w| w.len() == d).take(REFUTE_RAYS) {
             let mut below: Option<DVector<f64>> = None;
@@ -847,12 +797,12 @@ impl BadFacetOracle for EngineOracle {
                 below.is_some()
             };
             // A failed LP proves nothing: the engine answers.
-            dual_ascent(&mut sh, &target, (*w).clone(), REFUTE_STEPS, visit).ok()?;
+            dual_ascent(&mut sh, target, (*w).clone(), REFUTE_STEPS, visit).ok()?;
             if let Some(y) = below {
                 let normal = &y / y.norm();
                 let offset = set.support_value(normal.as_slice());
                 return Some(BadFacet {
-                    key: self.gauge.key(&normal, offset),
+                    key: self.target.key(&normal, offset),
                     normal,
                     offset,
                     confirmed: false,
@@ -871,7 +821,7 @@ impl BadFacetOracle for EngineOracle {
         use crate::measure::{engine, engine::SupportSet};
         let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
         let set = SupportSet::hull(&owned);
-        let res = engine::run(&set, &self.gauge.to_target(), &self.tolerance, threshold);
+        let res = engine::run(&set, &self.target, &self.tolerance, threshold);
         // The engine has no solver that can fail (it answers from support queries).
         if res.reached_threshold {
             return Ok(OracleAnswer::Covered {
@@ -879,9 +829,13 @@ impl BadFacetOracle for EngineOracle {
                 support: res.support,
             });
         }
-        if !res.closure && matches!(self.gauge, Gauge::Polytope(_)) {
-            // A load can be resisted without closure: the expanding oracle handles it.
-            return ExpandingOracle::new(self.gauge.clone()).find_bad_facet(points, threshold);
+        if let (false, Target::Polytope(vertices)) = (res.closure, &self.target) {
+            // A load can be resisted without closure: `ρ_L` of a polytope is the smallest
+            // ray-shooting value over its vertices, one LP each (§4.3).
+            return LpRayOracle {
+                vertices: vertices.clone(),
+            }
+            .find_bad_facet(points, threshold);
         }
         let all: Vec<usize> = (0..points.len()).collect();
         if !res.closure {
@@ -906,7 +860,7 @@ impl BadFacetOracle for EngineOracle {
             let offset = set.support_value(a.as_slice());
             return Ok(OracleAnswer::Bad {
                 facet: BadFacet {
-                    key: self.gauge.key(a, offset),
+                    key: self.target.key(a, offset),
                     normal: a.clone(),
                     offset,
                     confirmed: false,
@@ -948,8 +902,8 @@ pub const EXACT_RECHECK_MAX_DIM: usize = 6;
 /// For a polytope target (`task`) without closure the measures module's ray-shooting LP
 /// ([`crate::measure::polytope::task_lp`]) gives the value, as in `clampwise measure`; an
 /// LP that fails there is an [`OracleFailure`].
-pub fn measure_quality(points: &[&DVector<f64>], gauge: &Gauge) -> OracleResult<f64> {
-    Ok(recheck_quality(points, gauge, None)?.0)
+pub fn measure_quality(points: &[&DVector<f64>], target: &Target) -> OracleResult<f64> {
+    Ok(recheck_quality(points, target, None)?.0)
 }
 
 /// As [`measure_quality`], and in dimensions above [`EXACT_RECHECK_MAX_DIM`] with a
@@ -957,7 +911,7 @@ pub fn measure_quality(points: &[&DVector<f64>], gauge: &Gauge) -> OracleResult<
 /// `at_least`. Returns the value (a certified lower bound) and whether it is exact.
 pub fn recheck_quality(
     points: &[&DVector<f64>],
-    gauge: &Gauge,
+    target: &Target,
     at_least: Option<f64>,
 ) -> OracleResult<(f64, bool)> {
     use crate::measure::{
@@ -968,11 +922,11 @@ pub fn recheck_quality(
     let tol = Tolerance::default();
     let res = match at_least {
         Some(t) if dim > EXACT_RECHECK_MAX_DIM && t > 0.0 => {
-            largest_scale_points_until(&owned, &gauge.to_target(), &tol, t * (1.0 - 1e-9))
+            largest_scale_points_until(&owned, target, &tol, t * (1.0 - 1e-9))
         }
-        _ => largest_scale_points(&owned, &gauge.to_target(), &tol),
+        _ => largest_scale_points(&owned, target, &tol),
     };
-    if let (false, Gauge::Polytope(vs)) = (res.closure, gauge) {
+    if let (false, Target::Polytope(vs)) = (res.closure, target) {
         if !owned.is_empty() {
             let v = polytope::task_lp(&SupportSet::hull(&owned), vs)
                 .map_err(|e| OracleFailure::new("task LP", e.to_string()))?;
@@ -1010,7 +964,7 @@ mod tests {
                 .iter()
                 .map(|f| f.offset)
                 .fold(f64::INFINITY, f64::min);
-            let got = ExpandingOracle::new(Gauge::Ball).quality(&refs).unwrap();
+            let got = ExpandingOracle::new(Target::Ball).quality(&refs).unwrap();
             assert!((got - want).abs() < 1e-7, "d={d} n={n}: {got} vs {want}");
         }
     }
@@ -1019,7 +973,7 @@ mod tests {
     fn threshold_answers_are_consistent() {
         let pts = random_points(50, 6, 7);
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        let o = ExpandingOracle::new(Gauge::Ball);
+        let o = ExpandingOracle::new(Target::Ball);
         let rho = o.quality(&refs).unwrap();
         assert!(rho > 0.0);
         match o.find_bad_facet(&refs, Some(rho * 0.9)).unwrap() {
@@ -1056,13 +1010,13 @@ mod tests {
                 .iter()
                 .map(|f| f.offset)
                 .fold(f64::INFINITY, f64::min);
-            let o = EngineOracle::new(Gauge::Ball);
+            let o = EngineOracle::new(Target::Ball);
             assert!((o.quality(&refs).unwrap() - rho).abs() < 1e-9 * rho.max(1.0));
             match o.find_bad_facet(&refs, Some(0.9 * rho)).unwrap() {
                 OracleAnswer::Covered { lower, support } => {
                     assert!(lower >= 0.9 * rho && support.len() < n);
                     let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
-                    assert!(ExpandingOracle::new(Gauge::Ball).quality(&sub).unwrap() >= 0.9 * rho);
+                    assert!(ExpandingOracle::new(Target::Ball).quality(&sub).unwrap() >= 0.9 * rho);
                 }
                 other => panic!("expected a cover, got {other:?}"),
             }
@@ -1087,14 +1041,14 @@ mod tests {
         // halfspace of the rest with key below the threshold, the exact value of the rest
         // is below it too, and the combined answer is the engine's.
         let (mut refuted, mut possible) = (0, 0);
-        for (d, n, seed, gauge) in [
-            (6, 40, 31, Gauge::Ball),
-            (6, 40, 32, Gauge::BallPerBody { block: 3 }),
-            (12, 40, 33, Gauge::Ball),
-            (12, 40, 34, Gauge::BallPerBody { block: 6 }),
+        for (d, n, seed, target) in [
+            (6, 40, 31, Target::Ball),
+            (6, 40, 32, Target::BallPerBody { block: 3 }),
+            (12, 40, 33, Target::Ball),
+            (12, 40, 34, Target::BallPerBody { block: 6 }),
         ] {
             let pts = random_points(n, d, seed);
-            let o = EngineOracle::new(gauge.clone());
+            let o = EngineOracle::new(target.clone());
             let all: Vec<&DVector<f64>> = pts.iter().collect();
             let rho_all = o.quality(&all).unwrap();
             let mut by_norm: Vec<usize> = (0..n).collect();
@@ -1116,7 +1070,7 @@ mod tests {
                         refuted += 1;
                         assert!(
                             facet.key < t && rho < t,
-                            "{d} {gauge:?}: {facet:?} {rho} {t}"
+                            "{d} {target:?}: {facet:?} {rho} {t}"
                         );
                         assert!((facet.normal.norm() - 1.0).abs() < 1e-9);
                         for p in &rest {
@@ -1131,7 +1085,7 @@ mod tests {
                         o.find_bad_facet(&rest, Some(t)).unwrap(),
                         OracleAnswer::Covered { .. }
                     );
-                    assert_eq!(quick, full, "{d} {gauge:?} {f}");
+                    assert_eq!(quick, full, "{d} {target:?} {f}");
                 }
             }
         }
@@ -1159,7 +1113,7 @@ mod tests {
         }
         .quality(&refs)
         .unwrap();
-        let epa = ExpandingOracle::new(Gauge::Polytope(axes))
+        let epa = ExpandingOracle::new(Target::Polytope(axes))
             .quality(&refs)
             .unwrap();
         assert!((lp - epa).abs() < 1e-5, "{lp} vs {epa}");
@@ -1176,7 +1130,7 @@ mod tests {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs).unwrap() <= 1e-12);
+        assert!(ExpandingOracle::new(Target::Ball).quality(&refs).unwrap() <= 1e-12);
         // Coplanar points.
         let flat: Vec<DVector<f64>> = random_points(10, 3, 6)
             .into_iter()
@@ -1186,9 +1140,56 @@ mod tests {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = flat.iter().collect();
-        assert!(ExpandingOracle::new(Gauge::Ball).quality(&refs).unwrap() <= 1e-12);
+        assert!(ExpandingOracle::new(Target::Ball).quality(&refs).unwrap() <= 1e-12);
     }
 
+    #[test]
+    fn the_engine_oracle_resists_a_load_without_closure_as_the_lps_do() {
+        // A half-space of wrenches (first coordinate ≥ 0.1): no closure, but the load
+        // direction +e₀ lies in the cone, so ρ_L is positive for L = conv{0, load}.
+        for (d, seed) in [(3, 41), (6, 42), (6, 43)] {
+            let pts: Vec<DVector<f64>> = random_points(30, d, seed)
+                .into_iter()
+                .map(|mut p| {
+                    p[0] = p[0].abs() + 0.1;
+                    p
+                })
+                .collect();
+            let refs: Vec<&DVector<f64>> = pts.iter().collect();
+            let mut load = DVector::zeros(d);
+            load[0] = 1.0;
+            load[1] = 0.3;
+            let target = Target::Polytope(vec![load.clone()]);
+            let engine = EngineOracle::new(target.clone());
+            let q = engine.quality(&refs).unwrap();
+            let lp = LpRayOracle {
+                vertices: vec![load.clone()],
+            }
+            .quality(&refs)
+            .unwrap();
+            let recheck = measure_quality(&refs, &target).unwrap();
+            assert!(q > 0.0, "{d} {seed}: {q}");
+            assert!((q - lp).abs() <= 1e-9 * lp, "{d} {seed}: {q} vs {lp}");
+            assert!(
+                (q - recheck).abs() <= 1e-7 * q,
+                "{d} {seed}: {q} vs {recheck}"
+            );
+            // With a threshold: covered just below the value, a bad facet just above it
+            // whose key is the value.
+            let below = engine.find_bad_facet(&refs, Some(0.99 * q)).unwrap();
+            assert!(matches!(below, OracleAnswer::Covered { .. }), "{below:?}");
+            match engine.find_bad_facet(&refs, Some(1.01 * q)).unwrap() {
+                OracleAnswer::Bad { facet, .. } => {
+                    assert!((facet.key - q).abs() <= 1e-9 * q);
+                    // No point of R beyond the hyperplane.
+                    assert!(pts
+                        .iter()
+                        .all(|p| facet.normal.dot(p) <= facet.offset + 1e-9));
+                }
+                a => panic!("{a:?}"),
+            }
+        }
+    }
     /// The slow twin of [`hyperplane_through`]: the null vector of the differences from
     /// nalgebra's SVD (the right singular vector of the smallest singular value).
     fn hyperplane_by_svd(pts: &[&DVector<f64>]) -> (DVector<f64>, f64) {
@@ -1285,18 +1286,18 @@ mod timing {
             let all: Vec<usize> = (0..c.len()).collect();
             let p = c.points_of(&all);
             let t = std::time::Instant::now();
-            let q1 = ExpandingOracle::new(Gauge::Ball).quality(&p).unwrap();
+            let q1 = ExpandingOracle::new(Target::Ball).quality(&p).unwrap();
             let t1 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let q2 = EngineOracle::new(Gauge::Ball).quality(&p).unwrap();
+            let q2 = EngineOracle::new(Target::Ball).quality(&p).unwrap();
             let t2 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let a3 = ExpandingOracle::new(Gauge::Ball)
+            let a3 = ExpandingOracle::new(Target::Ball)
                 .find_bad_facet(&p, Some(0.5 * q1))
                 .unwrap();
             let t3 = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let a4 = EngineOracle::new(Gauge::Ball)
+            let a4 = EngineOracle::new(Target::Ball)
                 .find_bad_facet(&p, Some(0.5 * q1))
                 .unwrap();
             let t4 = t.elapsed().as_secs_f64();
