@@ -338,6 +338,113 @@ pub fn ellipsoid_measure(
     })
 }
 
+/// Bound on the rounds of [`ellipsoid_by_sections`] (each one set of axis rays, block
+/// sections and dual ascents on `P_c`, 300–400 LPs in ℝ^{18}, and one SOCP).
+pub const SECTIONS_MAX_ROUNDS: usize = 8;
+/// [`ellipsoid_by_sections`] stops when its bounds meet to this relative gap, or when a
+/// round raises the lower bound by less than this relative amount.
+pub const SECTIONS_REL_GAP: f64 = 1e-3;
+/// Name of the method of [`ellipsoid_by_sections`] in [`Bounds::method`].
+pub const SECTIONS_METHOD: &str = "socp-cutting-plane-on-block-sections";
+
+/// The ellipsoid measure where the engine cannot run to exactness (ℝ^{6k}, `k ≥ 3`): the
+/// cutting planes of [`ellipsoid_measure`] with the ball measure of `P_c` bracketed by the
+/// LP bounds instead of the engine — the axis rays ([`super::cross`]) and the block
+/// sections with their dual ascents ([`super::sections::section_bounds_and_duals`]).
+///
+/// - *Lower bound*: the best certified lower bound on `ρ_ball(P_c)` over the reference
+///   offsets `c` tried (each `P_c` contains that ball, so `r* ≥` it); the offsets of the
+///   best are returned.
+/// - *Upper bound*: the SOCP over every cut found so far (every LP dual `y` of every round
+///   is the halfspace `y·w_c ≤ h_{P_c}(y)`, mapped back to `P`'s frame) and the caller's
+///   `cuts` (for example pure-force directions, which no reference offset changes): a
+///   relaxation of `sup_c ρ_ball(P_c)` over `|c̃| ≤` [`ELLIPSOID_MAX_OFFSET`], so an upper
+///   bound on `r*` to the solver's tolerance.
+///
+/// The next `c` is the SOCP's. Stops after `max_rounds` (1 to [`SECTIONS_MAX_ROUNDS`]), at
+/// [`SECTIONS_REL_GAP`], when a round moves neither bound by that gap, or when the SOCP
+/// stays where it is. `Ok(None)` when the sections do not apply (one body) or do not
+/// enclose the origin at `c = 0` (closure is then the caller's to decide).
+pub fn ellipsoid_by_sections(
+    set: &SupportSet,
+    space: Space,
+    bodies: usize,
+    mut cuts: Vec<(Vec<f64>, f64)>,
+    max_rounds: usize,
+) -> Result<Option<EllipsoidResult>, MeasureError> {
+    use super::polytope::RayShooter;
+    use super::{cross, sections};
+    let p = comps(space);
+    let block = space.block_dim();
+    let mut c = vec![0.0; p * bodies];
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut upper = f64::INFINITY;
+    let mut lps = 0;
+    let mut rounds = 0;
+    let max_rounds = max_rounds.clamp(1, SECTIONS_MAX_ROUNDS);
+    while rounds < max_rounds {
+        rounds += 1;
+        // The first round's full dual ascent gives the cuts at the centroids; later
+        // rounds ascend only from the sections' sign patterns.
+        let starts = if rounds == 1 {
+            sections::ASCENT_STARTS
+        } else {
+            0
+        };
+        let shifted = set.map_points(|w| shift_wrench(space, w, &c));
+        let mut sh = RayShooter::new(&shifted);
+        let axis = cross::axis_shots(&mut sh)?;
+        let (sec, duals) =
+            sections::section_bounds_and_duals(&mut sh, &axis, &Target::Ball, block, starts)?;
+        lps += sh.lps();
+        let at_c = match (sec, axis.bounds(&shifted, &Target::Ball)) {
+            (Some(s), a) => Some(cross::tighten(s, a)),
+            (None, a) => a,
+        };
+        let lower_c = at_c.as_ref().map_or(0.0, |b| b.lower);
+        if rounds == 1 && lower_c <= 0.0 {
+            return Ok(None);
+        }
+        let before = best.as_ref().map_or(0.0, |b| b.0);
+        if lower_c > before {
+            best = Some((lower_c, c.clone()));
+        }
+        for y in &duals {
+            let n = y.norm();
+            if !(n > 0.0 && n.is_finite()) {
+                continue;
+            }
+            let a_c = y / n;
+            let h = shifted.support_value(a_c.as_slice());
+            if h > 0.0 && h.is_finite() {
+                cuts.push((unshift_normal(space, a_c.as_slice(), &c), h));
+            }
+        }
+        let (u, c_new) = solve_socp(&cuts, space, bodies)?;
+        let upper_before = upper;
+        upper = upper.min(u);
+        let lower = best.as_ref().map_or(0.0, |b| b.0);
+        // A round that moves neither bound by the gap ends the search.
+        let stalled = lower <= before * (1.0 + SECTIONS_REL_GAP)
+            && upper >= upper_before * (1.0 - SECTIONS_REL_GAP);
+        let still = c_new
+            .iter()
+            .zip(&c)
+            .all(|(a, b)| (a - b).abs() <= 1e-9 * (1.0 + b.abs()));
+        if upper - lower <= SECTIONS_REL_GAP * upper || stalled || still {
+            break;
+        }
+        c = c_new;
+    }
+    let (lower, best_c) = best.unwrap_or((0.0, vec![0.0; p * bodies]));
+    Ok(Some(EllipsoidResult {
+        bounds: Bounds::new(lower, upper.max(lower), lps, SECTIONS_METHOD),
+        closure: true,
+        reference_offset: best_c.chunks(p).map(|x| x.to_vec()).collect(),
+        separating: None,
+    }))
+}
+
 /// The direct search stops when its certified bounds meet to this relative gap.
 pub const SEARCH_REL_GAP: f64 = 1e-11;
 /// Most ball-measure evaluations (engine runs) of the direct search.
@@ -543,6 +650,57 @@ mod tests {
             &FrictionOptions::default(),
         )
         .unwrap()
+    }
+
+    /// The cutting planes on the LP bounds bracket the exact ellipsoid measure (the
+    /// engine's cutting planes, whose own bracket is used where 80 rounds do not close it)
+    /// on random stacked assemblies of three planar bodies (ℝ⁹; in ℝ¹² the engine's
+    /// cutting planes take minutes on such sets), its lower bound is attained at the offsets it
+    /// returns, and more rounds only tighten it.
+    #[test]
+    fn the_sections_cutting_planes_bracket_the_exact_ellipsoid_measure() {
+        use rand::SeedableRng;
+        let mut checked = 0;
+        for (space, k, n, seed) in [
+            (Space::Planar, 3, 60, 1u64),
+            (Space::Planar, 3, 60, 2),
+            (Space::Planar, 3, 80, 3),
+            (Space::Planar, 3, 80, 4),
+        ] {
+            let b = space.block_dim();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let set = SupportSet::hull(&crate::measure::testing::random_assembly(
+                &mut rng, k, b, n,
+            ));
+            let exact = ellipsoid_measure(&set, space, k, &Tolerance::default()).unwrap();
+            let one = ellipsoid_by_sections(&set, space, k, Vec::new(), 1).unwrap();
+            let (Some(one), true) = (one, exact.closure) else {
+                continue;
+            };
+            let three = ellipsoid_by_sections(&set, space, k, Vec::new(), 3)
+                .unwrap()
+                .unwrap();
+            let (lo, hi) = (exact.bounds.lower, exact.bounds.upper);
+            for r in [&one, &three] {
+                let e = &r.bounds;
+                assert!(
+                    e.lower <= hi * (1.0 + 1e-7) && lo <= e.upper * (1.0 + 1e-7),
+                    "{seed}: {e:?} against {:?}",
+                    exact.bounds
+                );
+                assert!(
+                    e.lower > 0.0 && e.lower <= e.upper && e.upper.is_finite(),
+                    "{seed}: {e:?}"
+                );
+                let flat: Vec<f64> = r.reference_offset.concat();
+                let at = ball_at(&set, space, &flat, &Tolerance::default());
+                assert!(at >= e.lower * (1.0 - 1e-9), "{seed}: {at} < {e:?}");
+            }
+            assert!(three.bounds.lower >= one.bounds.lower, "{seed}");
+            assert!(three.bounds.upper <= one.bounds.upper, "{seed}");
+            checked += 1;
+        }
+        assert!(checked >= 3, "only {checked} cases in closure");
     }
 
     #[test]

@@ -125,6 +125,62 @@ pub fn section_bounds_from(
     target: &Target,
     block: usize,
 ) -> Result<Option<Bounds>, MeasureError> {
+    let mut duals = Duals::default();
+    section_bounds_into(sh, axis, target, block, ASCENT_STARTS, &mut duals)
+}
+
+/// [`section_bounds_from`] that also returns every LP dual direction `y` it bounded the
+/// target with (each a supporting halfspace `y·x ≤ h_P(y)` of `P`, unnormalized): the
+/// cuts of the ellipsoid figure's cutting planes ([`super::ellipsoid`]). The dual ascent
+/// runs from at most `ascent_starts` starting points, never fewer than the sections' sign
+/// patterns and the best direction (5 for three bodies).
+pub fn section_bounds_and_duals(
+    sh: &mut RayShooter,
+    axis: &AxisShots,
+    target: &Target,
+    block: usize,
+    ascent_starts: usize,
+) -> Result<(Option<Bounds>, Vec<DVector<f64>>), MeasureError> {
+    let mut duals = Duals {
+        all: Some(Vec::new()),
+        ..Duals::default()
+    };
+    let b = section_bounds_into(sh, axis, target, block, ascent_starts, &mut duals)?;
+    Ok((b, duals.all.unwrap_or_default()))
+}
+
+/// The smallest upper bound `h_P(y)/h_L(y)` seen, its direction, and (when collecting)
+/// every direction seen.
+#[derive(Default)]
+struct Duals {
+    upper: Option<f64>,
+    best: Option<DVector<f64>>,
+    all: Option<Vec<DVector<f64>>>,
+}
+
+impl Duals {
+    /// Keeps the smaller upper bound and its direction.
+    fn keep(&mut self, u: Option<(f64, DVector<f64>)>) {
+        if let Some((v, y)) = u {
+            if let Some(all) = &mut self.all {
+                all.push(y.clone());
+            }
+            if self.upper.is_none_or(|w| v < w) {
+                self.upper = Some(v);
+                self.best = Some(y);
+            }
+        }
+    }
+}
+
+fn section_bounds_into(
+    sh: &mut RayShooter,
+    axis: &AxisShots,
+    target: &Target,
+    block: usize,
+    ascent_starts: usize,
+    duals: &mut Duals,
+) -> Result<Option<Bounds>, MeasureError> {
     let set = sh.set();
     let d = set.dim();
     let (block, combine, parts) = match target {
@@ -148,14 +204,12 @@ pub fn section_bounds_from(
             .collect(),
     };
     let lps_before = sh.lps();
-    let mut upper = f64::INFINITY;
-    let mut best_dir: Option<DVector<f64>> = None;
     // The axis rays of every block: the sections' first points; their duals bound the
     // whole target.
     let mut axis_points: Vec<Vec<(Vec<f64>, f64)>> = vec![Vec::new(); k];
     for (n, (x, z)) in axis.points.iter().zip(&axis.duals).enumerate() {
         let q = cross::axis_direction(d, n);
-        keep(sh.dual_bound(z, &q, target), &mut upper, &mut best_dir);
+        duals.keep(sh.dual_bound(z, &q, target));
         let j = n / 2 / block;
         axis_points[j].push(split(x, j, block));
     }
@@ -166,16 +220,7 @@ pub fn section_bounds_from(
     }
     let mut sections = Vec::with_capacity(blocks.len());
     for (j, bt) in &blocks {
-        let sec = section(
-            sh,
-            target,
-            *j,
-            block,
-            bt,
-            &axis_points[*j],
-            &mut upper,
-            &mut best_dir,
-        )?;
+        let sec = section(sh, target, *j, block, bt, &axis_points[*j], duals)?;
         let Some(sec) = sec else {
             return Ok(None);
         };
@@ -214,22 +259,22 @@ pub fn section_bounds_from(
         }
         starts.push(y);
     }
-    if let Some(y) = best_dir.clone() {
+    if let Some(y) = duals.best.clone() {
         starts.push(y);
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(ASCENT_SEED);
-    while starts.len() < ASCENT_STARTS.max(patterns + 1) {
+    while starts.len() < ascent_starts.max(patterns + 1) {
         starts.push(DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0)));
     }
     for start in starts {
         dual_ascent(sh, target, start, ASCENT_STEPS, |v, y| {
-            keep(Some((v, y.clone())), &mut upper, &mut best_dir);
+            duals.keep(Some((v, y.clone())));
             false
         })?;
     }
     Ok(Some(Bounds::new(
         lower,
-        upper,
+        duals.upper.unwrap_or(f64::INFINITY),
         sh.lps() - lps_before,
         METHOD,
     )))
@@ -265,16 +310,6 @@ pub fn dual_ascent(
         y = ny;
     }
     Ok(())
-}
-
-/// Keeps the smaller upper bound and its direction.
-fn keep(u: Option<(f64, DVector<f64>)>, upper: &mut f64, best: &mut Option<DVector<f64>>) {
-    if let Some((v, y)) = u {
-        if v < *upper {
-            *upper = v;
-            *best = Some(y);
-        }
-    }
 }
 
 /// The block coordinates of `x` (block `j` of size `b`) and the norm of the rest.
@@ -335,7 +370,6 @@ fn summands_by_block(
 /// The section of block `j`: grows the hull of projected ray points from the axis points
 /// until the engine's value on it meets the dual bound or the budget ends. `None` when the
 /// hull does not enclose the origin.
-#[allow(clippy::too_many_arguments)]
 fn section(
     sh: &mut RayShooter,
     target: &Target,
@@ -343,8 +377,7 @@ fn section(
     b: usize,
     bt: &Target,
     axis: &[(Vec<f64>, f64)],
-    upper: &mut f64,
-    best_dir: &mut Option<DVector<f64>>,
+    duals: &mut Duals,
 ) -> Result<Option<Section>, MeasureError> {
     let d = sh.set().dim();
     let mut pts: Vec<DVector<f64>> = axis
@@ -394,7 +427,7 @@ fn section(
             queries += 1;
             let shot = sh.shoot(&q)?;
             if let Some((v, y)) = sh.dual_bound(&shot.dual, &q, target) {
-                keep(Some((v, y.clone())), upper, best_dir);
+                duals.keep(Some((v, y.clone())));
                 let hj = target_support(bt, &y.rows(j * b, b).into_owned());
                 if hj > 0.0 {
                     sec_upper = sec_upper.min(sh.set().support_value(y.as_slice()) / hj);
