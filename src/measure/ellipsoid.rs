@@ -32,9 +32,13 @@ use clarabel::solver::{
 };
 use nalgebra::DVector;
 
+use nalgebra::Vector3;
+
 use super::engine::{self, SupportSet};
-use super::{Bounds, MeasureError, Target, Tolerance};
-use crate::wrench::Space;
+use super::{
+    Bounds, ForceModel, MeasureError, MeasureKind, MeasureOptions, MeasureResult, Target, Tolerance,
+};
+use crate::wrench::{Space, WrenchSystem};
 
 /// Stop the cutting-plane loop when `(upper − lower) ≤ ELLIPSOID_REL_GAP · upper`.
 pub const ELLIPSOID_REL_GAP: f64 = 1e-8;
@@ -445,6 +449,142 @@ pub fn ellipsoid_by_sections(
     }))
 }
 
+/// Pure-force directions per body for the ellipsoid's upper bound: the 6 axes, the 12
+/// face diagonals and the 8 corner diagonals of the cube.
+fn force_directions() -> Vec<Vector3<f64>> {
+    let mut v = Vec::new();
+    for x in -1i32..=1 {
+        for y in -1i32..=1 {
+            for z in -1i32..=1 {
+                if (x, y, z) != (0, 0, 0) {
+                    v.push(Vector3::new(x as f64, y as f64, z as f64).normalize());
+                }
+            }
+        }
+    }
+    v
+}
+
+/// Rounds of the high-dimensional ellipsoid's cutting planes
+/// ([`ellipsoid_by_sections`]). One round — the LP bounds at the
+/// centroids and one SOCP over their duals — takes the example assembly's upper bound from
+/// 0.1871 (pure forces alone) to 0.1302 at the cost of the ball measure it replaces; each
+/// further round costs about a second there (300–400 LPs) and moved the bounds by 1–2 %
+/// (five rounds: [0.08935, 0.12742] against [0.08857, 0.13019]).
+pub const HIGH_DIM_ELLIPSOID_ROUNDS: usize = 1;
+
+/// How far the engine runs on the force projection of [`ellipsoid_high_dim`] (its upper
+/// bound only is used).
+const FORCE_PROJECTION_TOLERANCE: Tolerance = Tolerance {
+    rel_gap: 1e-4,
+    max_iterations: 4000,
+    max_facets: crate::measure::engine::MAX_FACETS,
+};
+
+/// Above this dimension [`super::measure`] computes the ellipsoid measure with
+/// [`ellipsoid_high_dim`] (ℝ^{18} and up: three or more spatial bodies).
+pub const ENGINE_MAX_DIM: usize = 12;
+
+/// The ellipsoid measure above [`ENGINE_MAX_DIM`] as honest bounds (the cutting-plane SOCP
+/// of [`ellipsoid_measure`] runs dozens of engine runs, too slow in ℝ^{18} and up); the
+/// plan's figure and `clampwise measure` both come from here.
+///
+/// - The cutting planes on the LP bounds
+///   ([`ellipsoid_by_sections`]) give the *lower* bound, the best
+///   certified ball measure over the reference points tried (those points are written),
+///   and an *upper* bound, the SOCP relaxation over every supporting halfspace found.
+/// - The smallest support `h_P(u)` over unit pure-force directions `u` (26 per body, and
+///   the engine's on the projection of `P` on every body's forces) is a second upper
+///   bound: a force-only direction does not change when the torque references move, so
+///   it bounds the ball measure for every choice of reference points.
+/// - When the sections do not apply, the lower bound is the ball measure at the
+///   centroids (one admissible choice of reference points).
+pub fn ellipsoid_high_dim(
+    sys: &WrenchSystem,
+    opts: &MeasureOptions,
+) -> Result<MeasureResult, MeasureError> {
+    let model = opts.model.clone().unwrap_or(ForceModel::Sum);
+    let set = SupportSet::from_system(sys, &model)?;
+    let b = sys.space.block_dim();
+    let nf = if sys.space == Space::Planar { 2 } else { 3 };
+    let mut upper = f64::INFINITY;
+    let mut force_cuts = Vec::new();
+    for j in 0..sys.bodies {
+        for u in force_directions() {
+            if nf == 2 && u.z != 0.0 {
+                continue;
+            }
+            let u = if nf == 2 { u.normalize() } else { u };
+            let mut a = vec![0.0; sys.dim];
+            for (i, x) in u.iter().take(nf).enumerate() {
+                a[j * b + i] = *x;
+            }
+            let h = set.support_value(&a);
+            upper = upper.min(h);
+            force_cuts.push((a, h));
+        }
+    }
+    // The smallest support over *all* unit pure-force directions (every body's forces
+    // at once) is the inradius of the projection of `P` on the force coordinates: the
+    // engine there (ℝ^{3k}) gives supporting halfspaces of that projection, each one a
+    // pure-force direction of `P` (its upper bound; a lower bound is not needed).
+    let forces: Vec<usize> = (0..sys.bodies)
+        .flat_map(|j| (0..nf).map(move |i| j * b + i))
+        .collect();
+    let projected: Vec<Vec<DVector<f64>>> = set
+        .group_points()
+        .iter()
+        .map(|g| {
+            g.iter()
+                .map(|w| DVector::from_iterator(forces.len(), forces.iter().map(|&i| w[i])))
+                .collect()
+        })
+        .collect();
+    let on_forces = engine::run(
+        &SupportSet::minkowski(&projected),
+        &Target::Ball,
+        &FORCE_PROJECTION_TOLERANCE,
+        None,
+    );
+    if on_forces.closure && on_forces.bounds.upper.is_finite() {
+        upper = upper.min(on_forces.bounds.upper);
+    }
+    let by_sections = ellipsoid_by_sections(
+        &set,
+        sys.space,
+        sys.bodies,
+        force_cuts,
+        HIGH_DIM_ELLIPSOID_ROUNDS,
+    )?;
+    let mut r = match by_sections {
+        Some(e) => {
+            // The SOCP's value bounds the maximum over reference points.
+            upper = upper.min(e.bounds.upper);
+            MeasureResult {
+                kind: MeasureKind::Ellipsoid,
+                force_model: model.name(),
+                bounds: e.bounds,
+                closure: e.closure,
+                reference_offset: Some(e.reference_offset),
+                separating: None,
+                facet: None,
+                notes: Vec::new(),
+            }
+        }
+        None => {
+            // The ball measure's upper bound holds at the centroids only: not used.
+            let mut r = super::measure(MeasureKind::Ball, sys, opts)?;
+            r.bounds.method = "ball-at-references-and-force-support";
+            r.reference_offset = Some(vec![vec![0.0; nf]; sys.bodies]);
+            r
+        }
+    };
+    let lower = r.bounds.lower.max(0.0);
+    let upper = upper.max(lower);
+    r.bounds = Bounds::new(lower, upper, r.bounds.iterations, r.bounds.method);
+    Ok(r)
+}
+
 /// The direct search stops when its certified bounds meet to this relative gap.
 pub const SEARCH_REL_GAP: f64 = 1e-11;
 /// Most ball-measure evaluations (engine runs) of the direct search.
@@ -669,9 +809,8 @@ mod tests {
         ] {
             let b = space.block_dim();
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let set = SupportSet::hull(&crate::measure::testing::random_assembly(
-                &mut rng, k, b, n,
-            ));
+            let set =
+                SupportSet::hull(&crate::measure::testing::random_assembly(&mut rng, k, b, n));
             let exact = ellipsoid_measure(&set, space, k, &Tolerance::default()).unwrap();
             let one = ellipsoid_by_sections(&set, space, k, Vec::new(), 1).unwrap();
             let (Some(one), true) = (one, exact.closure) else {

@@ -409,6 +409,9 @@ pub fn measure(
             })?;
             polytope::task_target(loads, dim)?
         }
+        MeasureKind::Ellipsoid if dim > ellipsoid::ENGINE_MAX_DIM => {
+            return ellipsoid::ellipsoid_high_dim(sys, opts);
+        }
         MeasureKind::Ellipsoid => {
             let r = ellipsoid::ellipsoid_measure(&support, sys.space, sys.bodies, &opts.tolerance)?;
             return Ok(MeasureResult {

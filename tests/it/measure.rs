@@ -1114,3 +1114,52 @@ fn stacked_assemblies_get_certified_figures_in_r18_and_r24() {
         }
     }
 }
+
+/// The ellipsoid measure of random stacked assemblies in ℝ¹⁸ as `measure` computes it
+/// there (cutting planes on the block sections): every bound is checked independently.
+/// The lower bound holds at the reference offsets returned (sampled directions `u` of the
+/// shifted set give `h(u)/|u|` at or above it); the upper bound is at least the block
+/// sections' certified ball measure at random other offsets (it bounds the maximum over
+/// all of them) and at most every pure-force support.
+#[test]
+fn stacked_assemblies_get_a_bracketed_ellipsoid_figure_in_r18() {
+    use clampwise::measure::ellipsoid::{shift_wrench, ENGINE_MAX_DIM, SECTIONS_METHOD};
+    use clampwise::measure::sections;
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    for seed in [0u64, 1] {
+        let sys = crate::stacks::stacked_assembly(seed, 3);
+        assert!(sys.dim > ENGINE_MAX_DIM);
+        let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
+        let r = measure(MeasureKind::Ellipsoid, &sys, &MeasureOptions::default()).unwrap();
+        let b = &r.bounds;
+        assert!(r.closure, "{seed}: {b:?}");
+        assert_eq!(b.method, SECTIONS_METHOD);
+        assert!(
+            b.lower > 0.0 && b.lower <= b.upper && b.upper.is_finite(),
+            "{seed}: {b:?}"
+        );
+        let offsets = r.reference_offset.clone().unwrap();
+        assert_eq!(offsets.len(), 3);
+        let flat: Vec<f64> = offsets.concat();
+        let at = set.map_points(|w| shift_wrench(Space::Spatial, w, &flat));
+        for _ in 0..300 {
+            let u = DVector::from_fn(sys.dim, |_, _| rng.random_range(-1.0..1.0));
+            let ratio = at.support_value(u.as_slice()) / u.norm();
+            assert!(ratio >= b.lower * (1.0 - 1e-9), "{seed}: {ratio} < {b:?}");
+        }
+        for _ in 0..2 {
+            let c: Vec<f64> = (0..9).map(|_| rng.random_range(-0.5..0.5)).collect();
+            let shifted = set.map_points(|w| shift_wrench(Space::Spatial, w, &c));
+            if let Some(s) = sections::section_bounds(&shifted, &Target::Ball, 6).unwrap() {
+                assert!(s.lower <= b.upper * (1.0 + 1e-9), "{seed}: {s:?} > {b:?}");
+            }
+        }
+        for j in 0..3 {
+            for i in 0..3 {
+                let mut a = vec![0.0; sys.dim];
+                a[6 * j + i] = 1.0;
+                assert!(b.upper <= set.support_value(&a) * (1.0 + 1e-12), "{seed}");
+            }
+        }
+    }
+}
