@@ -22,7 +22,8 @@
 //! - `figures-stacks/{before,after}/{ball,ball-k}/k`: the same on 20 random stacked
 //!   assemblies each (a plate, blocks in its pockets, pins in the blocks, friction
 //!   0.2–0.5: `tests/it/stacks.rs`) for k = 3 (ℝ¹⁸) and k = 4 (ℝ²⁴), probe only: each
-//!   case's gap, then the median and largest gap and the CPU time per case.
+//!   case's gap, then the median and largest gap and the CPU time per case; and
+//!   `figures-stacks/after/ellipsoid/k`, the ellipsoid figure `measure` computes there.
 //!
 //! Measured 2026-12-24 (probes only, CPU per case): the engine's facet cap above ℝ¹²
 //! lowered from 400,000 to 40,000 (`fixture::plan::HIGH_DIM_MAX_FACETS`) left every
@@ -31,6 +32,10 @@
 //! (generator), the stacks from 1.31 to 0.55 s (ℝ¹⁸) and 2.24 to 1.66 s (ℝ²⁴). Gaps of the
 //! `after` figures: generator ball / ball-k 2.2 % / 7.0 % (ℝ¹⁸), 6.1 % / 8.1 % (ℝ²⁴);
 //! stacks median (largest) ball-k 15.0 % (21.8 %) in ℝ¹⁸, 10.8 % (21.5 %) in ℝ²⁴.
+//! The ellipsoid figure of the stacks (one round of cutting planes on the block sections,
+//! CPU per case): median (largest) gap 12.9 % (24.1 %) in ℝ¹⁸ at 0.53 s, 12.9 % (23.6 %)
+//! in ℝ²⁴ at 1.33 s; before the SOCP retries (looser tolerance, then the nearest quarter
+//! of the cuts) one stack in each set kept only the pure-force upper bound (69 %, 62 %).
 //!
 //! Before each case its value, bounds and number of support queries are printed to stderr
 //! with the CPU time per run of this thread (load-independent, unlike criterion's wall
@@ -475,6 +480,7 @@ const STACK_SEEDS: u64 = 20;
 
 fn bench_stacks(_c: &mut Criterion) {
     for k in [3usize, 4] {
+        stacks_ellipsoid(k);
         for (tname, target) in [
             ("ball", Target::Ball),
             ("ball-k", Target::BallPerBody { block: 6 }),
@@ -517,6 +523,54 @@ fn bench_stacks(_c: &mut Criterion) {
             }
         }
     }
+}
+
+/// `figures-stacks/after/ellipsoid/k`: the ellipsoid figure of the 20 stacks as `measure`
+/// and the plan compute it above ℝ¹² (`measure::ellipsoid::ellipsoid_high_dim`).
+fn stacks_ellipsoid(k: usize) {
+    let label = format!("figures-stacks/after/ellipsoid/{k}");
+    if !wanted(&label) {
+        return;
+    }
+    let mut gaps = Vec::new();
+    let mut cpu = 0.0;
+    for seed in 0..STACK_SEEDS {
+        let sys = stacks::stacked_assembly(seed, k);
+        let wall = Instant::now();
+        let c0 = thread_cpu_seconds();
+        let r = clampwise::measure::measure(
+            clampwise::measure::MeasureKind::Ellipsoid,
+            &sys,
+            &clampwise::measure::MeasureOptions::default(),
+        )
+        .unwrap();
+        let spent = match (c0, thread_cpu_seconds()) {
+            (Some(a), Some(z)) => z - a,
+            _ => wall.elapsed().as_secs_f64(),
+        };
+        cpu += spent;
+        let b = &r.bounds;
+        eprintln!(
+            "{label}/seed-{seed}: R^{} bounds [{:.6}, {:.6}] gap {:.1} % ({}); cpu {spent:.3} s",
+            sys.dim,
+            b.lower,
+            b.upper,
+            100.0 * b.rel_gap(),
+            b.method
+        );
+        for n in &r.notes {
+            eprintln!("{label}/seed-{seed}: note: {n}");
+        }
+        gaps.push(b.rel_gap());
+    }
+    gaps.sort_by(f64::total_cmp);
+    eprintln!(
+        "{label}: {} assemblies, median gap {:.1} %, largest {:.1} %, mean cpu {:.3} s",
+        gaps.len(),
+        100.0 * gaps[gaps.len() / 2],
+        100.0 * gaps[gaps.len() - 1],
+        cpu / gaps.len() as f64
+    );
 }
 
 criterion_group!(

@@ -64,6 +64,9 @@ pub struct EllipsoidResult {
     pub reference_offset: Vec<Vec<f64>>,
     /// When not in closure: a separating direction.
     pub separating: Option<DVector<f64>>,
+    /// What the caller should know about how the bounds were found (a solver that failed
+    /// and the bound it cost).
+    pub notes: Vec<String>,
 }
 
 fn comps(space: Space) -> usize {
@@ -125,6 +128,12 @@ pub fn ball_at(set: &SupportSet, space: Space, c: &[f64], tol: &Tolerance) -> f6
     let s = set.map_points(|w| shift_wrench(space, w, c));
     engine::run(&s, &Target::Ball, tol, None).bounds.value
 }
+
+/// Tolerance of the SOCP's one retry after a numerical failure at 1e-12.
+pub const SOCP_RETRY_TOL: f64 = 1e-9;
+/// When the SOCP of [`ellipsoid_by_sections`] fails on every cut, it is retried on the
+/// quarter nearest at the current offsets, at least this many.
+pub const SOCP_RETRY_CUTS: usize = 64;
 
 /// Solves the SOCP over halfspaces `a·w ≤ b` (original frame, `b > 0`): returns
 /// `(r_upper, c̃)` — an upper bound on the largest ball radius over reference offsets for
@@ -222,17 +231,31 @@ pub fn solve_socp(
         routine: "ellipsoid SOCP",
         message: m,
     };
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
-        .tol_feas(1e-12)
-        .max_iter(400)
-        .build()
-        .map_err(|e| err(format!("{e:?}")))?;
-    let mut solver = DefaultSolver::new(&pm, &q, &a, &rhs, &cones, settings)
-        .map_err(|e| err(format!("{e:?}")))?;
-    solver.solve();
+    // Tight tolerances first; a numerical failure there (seen with a thousand cones in
+    // ℝ^{18}) is retried once at SOCP_RETRY_TOL, whose dual bound is as valid to that
+    // tolerance.
+    let mut solver = None;
+    for tol in [1e-12, SOCP_RETRY_TOL] {
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(tol)
+            .tol_gap_rel(tol)
+            .tol_feas(tol)
+            .max_iter(400)
+            .build()
+            .map_err(|e| err(format!("{e:?}")))?;
+        let mut s = DefaultSolver::new(&pm, &q, &a, &rhs, &cones, settings)
+            .map_err(|e| err(format!("{e:?}")))?;
+        s.solve();
+        let failed = matches!(s.solution.status, SolverStatus::NumericalError);
+        solver = Some(s);
+        if !failed {
+            break;
+        }
+    }
+    let Some(solver) = solver else {
+        return Err(err("no solve".into()));
+    };
     let sol = &solver.solution;
     let solved = matches!(
         sol.status,
@@ -298,6 +321,7 @@ pub fn ellipsoid_measure(
                 closure: false,
                 reference_offset: vec![vec![0.0; p]; bodies],
                 separating: r.separating,
+                notes: Vec::new(),
             });
         }
         if r.bounds.value > lower {
@@ -339,6 +363,7 @@ pub fn ellipsoid_measure(
         closure: true,
         reference_offset: best_c.chunks(p).map(|x| x.to_vec()).collect(),
         separating: None,
+        notes: Vec::new(),
     })
 }
 
@@ -385,6 +410,7 @@ pub fn ellipsoid_by_sections(
     let mut upper = f64::INFINITY;
     let mut lps = 0;
     let mut rounds = 0;
+    let mut notes = Vec::new();
     let max_rounds = max_rounds.clamp(1, SECTIONS_MAX_ROUNDS);
     while rounds < max_rounds {
         rounds += 1;
@@ -424,7 +450,38 @@ pub fn ellipsoid_by_sections(
                 cuts.push((unshift_normal(space, a_c.as_slice(), &c), h));
             }
         }
-        let (u, c_new) = solve_socp(&cuts, space, bodies)?;
+        let solved = solve_socp(&cuts, space, bodies).or_else(|_| {
+            // A numerical failure with many cones: retry on the cuts nearest at `c` (a
+            // subset of valid halfspaces is still a relaxation).
+            let minus: Vec<f64> = c.iter().map(|x| -x).collect();
+            let mut keyed: Vec<(f64, usize)> = cuts
+                .iter()
+                .enumerate()
+                .map(|(i, (a, h))| {
+                    let a_c = unshift_normal(space, a, &minus);
+                    let n = a_c.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    (h / n, i)
+                })
+                .collect();
+            keyed.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            let keep = (cuts.len() / 4).max(SOCP_RETRY_CUTS).min(cuts.len());
+            let fewer: Vec<(Vec<f64>, f64)> = keyed[..keep]
+                .iter()
+                .map(|&(_, i)| cuts[i].clone())
+                .collect();
+            solve_socp(&fewer, space, bodies)
+        });
+        let (u, c_new) = match solved {
+            Ok(x) => x,
+            Err(e) => {
+                // The cuts stay valid; only this round's relaxation is lost.
+                notes.push(format!(
+                    "the SOCP of round {rounds} failed ({e}); the upper bound is the earlier \
+                     rounds' and the caller's"
+                ));
+                break;
+            }
+        };
         let upper_before = upper;
         upper = upper.min(u);
         let lower = best.as_ref().map_or(0.0, |b| b.0);
@@ -446,6 +503,7 @@ pub fn ellipsoid_by_sections(
         closure: true,
         reference_offset: best_c.chunks(p).map(|x| x.to_vec()).collect(),
         separating: None,
+        notes,
     }))
 }
 
@@ -568,7 +626,7 @@ pub fn ellipsoid_high_dim(
                 reference_offset: Some(e.reference_offset),
                 separating: None,
                 facet: None,
-                notes: Vec::new(),
+                notes: e.notes,
             }
         }
         None => {

@@ -422,7 +422,7 @@ pub fn measure(
                 reference_offset: Some(r.reference_offset),
                 separating: r.separating,
                 facet: None,
-                notes: Vec::new(),
+                notes: r.notes,
             });
         }
     };
