@@ -512,17 +512,22 @@ fn bench_stacks(_c: &mut Criterion) {
                     );
                     gaps.push(b.rel_gap());
                 }
-                gaps.sort_by(f64::total_cmp);
-                eprintln!(
-                    "{label}: {} assemblies, median gap {:.1} %, largest {:.1} %, mean cpu {:.3} s",
-                    gaps.len(),
-                    100.0 * gaps[gaps.len() / 2],
-                    100.0 * gaps[gaps.len() - 1],
-                    cpu / gaps.len() as f64
-                );
+                print_gap_summary(&label, gaps, cpu);
             }
         }
     }
+}
+
+/// The median and largest relative gap of a set of stacks and their mean CPU time.
+fn print_gap_summary(label: &str, mut gaps: Vec<f64>, cpu: f64) {
+    gaps.sort_by(f64::total_cmp);
+    eprintln!(
+        "{label}: {} assemblies, median gap {:.1} %, largest {:.1} %, mean cpu {:.3} s",
+        gaps.len(),
+        100.0 * gaps[gaps.len() / 2],
+        100.0 * gaps[gaps.len() - 1],
+        cpu / gaps.len() as f64
+    );
 }
 
 /// `figures-stacks/after/ellipsoid/k`: the ellipsoid figure of the 20 stacks as `measure`
@@ -563,14 +568,7 @@ fn stacks_ellipsoid(k: usize) {
         }
         gaps.push(b.rel_gap());
     }
-    gaps.sort_by(f64::total_cmp);
-    eprintln!(
-        "{label}: {} assemblies, median gap {:.1} %, largest {:.1} %, mean cpu {:.3} s",
-        gaps.len(),
-        100.0 * gaps[gaps.len() / 2],
-        100.0 * gaps[gaps.len() - 1],
-        cpu / gaps.len() as f64
-    );
+    print_gap_summary(&label, gaps, cpu);
 }
 
 criterion_group!(
