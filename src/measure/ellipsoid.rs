@@ -30,9 +30,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SecondOrderConeT, SolverStatus,
 };
-use nalgebra::DVector;
-
-use nalgebra::Vector3;
+use nalgebra::{DVector, Vector3};
 
 use super::engine::{self, SupportSet};
 use super::{
