@@ -254,6 +254,19 @@ fn thread_cpu_seconds() -> Option<f64> {
     Some((ut + st) / 100.0)
 }
 
+/// One run of `f` and its CPU seconds on this thread (wall seconds where the thread
+/// clock is not available).
+fn cpu_once<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let wall = Instant::now();
+    let c0 = thread_cpu_seconds();
+    let out = f();
+    let spent = match (c0, thread_cpu_seconds()) {
+        (Some(a), Some(z)) => z - a,
+        _ => wall.elapsed().as_secs_f64(),
+    };
+    (out, spent)
+}
+
 /// CPU time per run of `f` (repeated until 0.3 s of CPU and 3 runs, or one run over 2 s):
 /// unlike criterion's wall-clock figures it does not grow when other processes share
 /// the cores. Falls back to wall time without `/proc`.
@@ -495,13 +508,7 @@ fn bench_stacks(_c: &mut Criterion) {
                 for seed in 0..STACK_SEEDS {
                     let sys = stacks::stacked_assembly(seed, k);
                     let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
-                    let wall = Instant::now();
-                    let c0 = thread_cpu_seconds();
-                    let b = figure_bounds(&set, &target, with);
-                    let spent = match (c0, thread_cpu_seconds()) {
-                        (Some(a), Some(z)) => z - a,
-                        _ => wall.elapsed().as_secs_f64(),
-                    };
+                    let (b, spent) = cpu_once(|| figure_bounds(&set, &target, with));
                     cpu += spent;
                     eprintln!(
                         "{label}/seed-{seed}: R^{} bounds [{:.6}, {:.6}] gap {:.1} %; cpu {spent:.3} s",
@@ -541,18 +548,14 @@ fn stacks_ellipsoid(k: usize) {
     let mut cpu = 0.0;
     for seed in 0..STACK_SEEDS {
         let sys = stacks::stacked_assembly(seed, k);
-        let wall = Instant::now();
-        let c0 = thread_cpu_seconds();
-        let r = clampwise::measure::measure(
-            clampwise::measure::MeasureKind::Ellipsoid,
-            &sys,
-            &clampwise::measure::MeasureOptions::default(),
-        )
-        .unwrap();
-        let spent = match (c0, thread_cpu_seconds()) {
-            (Some(a), Some(z)) => z - a,
-            _ => wall.elapsed().as_secs_f64(),
-        };
+        let (r, spent) = cpu_once(|| {
+            clampwise::measure::measure(
+                clampwise::measure::MeasureKind::Ellipsoid,
+                &sys,
+                &clampwise::measure::MeasureOptions::default(),
+            )
+            .unwrap()
+        });
         cpu += spent;
         let b = &r.bounds;
         eprintln!(

@@ -369,7 +369,7 @@ pub fn ellipsoid_measure(
 /// sections and dual ascents on `P_c`, 300–400 LPs in ℝ^{18}, and one SOCP).
 pub const SECTIONS_MAX_ROUNDS: usize = 8;
 /// [`ellipsoid_by_sections`] stops when its bounds meet to this relative gap, or when a
-/// round raises the lower bound by less than this relative amount.
+/// round moves neither bound by this relative amount.
 pub const SECTIONS_REL_GAP: f64 = 1e-3;
 /// Name of the method of [`ellipsoid_by_sections`] in [`Bounds::method`].
 pub const SECTIONS_METHOD: &str = "socp-cutting-plane-on-block-sections";
