@@ -2,8 +2,9 @@
 //! real part boundaries (a box and an L-bracket mesh built in code), frictional contacts
 //! (μ = 0.5, 6 rays per ring: 7 wrenches per candidate), in ℝ⁶ (one body, n = 10³, 10⁴,
 //! 10⁵) and ℝ¹² (two bodies, n = 10³, 3·10³, 10⁴). The target is half of the exact quality
-//! of all of `U` (the engine's). The cover runs with the default oracle (the engine;
-//! `oracle=expanding` for the other); the greedy baseline with the expanding oracle, up to
+//! of all of `U` (the engine's). The cover and the greedy baseline both run with the
+//! engine oracle (the one polytope engine; the greedy's rows below were measured with the
+//! cover module's former expanding oracle, deleted since), the greedy up to
 //! n = 10⁴ in ℝ⁶ and n = 3·10³ in ℝ¹² (`greedy-all` runs it on every case). A timed harness
 //! that prints one table row per case (the runs are seconds long, too long for criterion's
 //! repeated sampling).
@@ -44,7 +45,7 @@ use clampwise::part::primitive::cuboid;
 use clampwise::synth::cover::faces::{contact_candidates, l_bracket_mesh, sample_boundary};
 use clampwise::synth::cover::oracle::recheck_quality;
 use clampwise::synth::cover::{
-    self, greedy_cover, Candidates, CoverMeasure, CoverOptions, ExpandingOracle, Target,
+    self, greedy_cover, Candidates, CoverMeasure, CoverOptions, EngineOracle, Target,
 };
 use clampwise::wrench::{BodyFrame, ContactModel, FrictionOptions};
 use nalgebra::Vector3;
@@ -126,8 +127,7 @@ fn main() {
         .map_or(1, |s| s.parse().expect("seed=<number>"));
     let oracle = match args.iter().find_map(|a| a.strip_prefix("oracle=")) {
         None | Some("engine") => cover::OracleKind::Engine,
-        Some("expanding") => cover::OracleKind::Expanding,
-        Some(o) => panic!("oracle=engine|expanding, not {o}"),
+        Some(o) => panic!("oracle=engine (the one oracle for the ball), not {o}"),
     };
     println!(
         "| space | n | target | cover time s | size | before pruning | quality | rounds (c) | iterations (successful) | greedy time s | greedy size | greedy quality | speed-up |"
@@ -165,10 +165,10 @@ fn main() {
             3_000
         };
         let (tg, gs, gq) = if n <= greedy_max && !ours_only {
-            let o = ExpandingOracle::new(Target::Ball);
+            let o = EngineOracle::new(Target::Ball);
             let t1 = Instant::now();
             let g = greedy_cover(&cands, &o, Some(target), None)
-                .expect("the expanding oracle does not fail");
+                .expect("the engine oracle does not fail");
             let tg = t1.elapsed().as_secs_f64();
             let gq = recheck_quality(&cands.points_of(&g.indices), &Target::Ball, Some(target))
                 .expect("the ball needs no LP")

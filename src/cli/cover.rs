@@ -37,9 +37,8 @@ pub struct Args {
     /// A load wrench for `--measure task` (comma-separated, d numbers; repeat for more).
     #[arg(long = "load")]
     loads: Vec<String>,
-    /// FIND BAD FACET implementation: engine (default; the measures module's engine),
-    /// expanding (the cover module's expanding polytope) or lp-ray (one LP per vertex of
-    /// L; polytope measures).
+    /// FIND BAD FACET implementation: engine (default; the measures module's polytope
+    /// engine) or lp-ray (one LP per vertex of L; polytope measures).
     #[arg(long, default_value = "engine")]
     oracle: String,
     /// Seed of the random generator.
@@ -109,12 +108,11 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
     };
     let oracle = match args.oracle.as_str() {
-        "expanding" => OracleKind::Expanding,
         "engine" => OracleKind::Engine,
         "lp-ray" => OracleKind::LpRay,
         other => {
             return Err(Error::Usage(format!(
-                "unknown oracle {other:?}: use engine, expanding or lp-ray"
+                "unknown oracle {other:?}: use engine or lp-ray"
             )))
         }
     };

@@ -535,6 +535,7 @@ const FORCE_PROJECTION_TOLERANCE: Tolerance = Tolerance {
     rel_gap: 1e-4,
     max_iterations: 4000,
     max_facets: crate::measure::engine::MAX_FACETS,
+    refine_at_cap: true,
 };
 
 /// Above this dimension [`super::measure`] computes the ellipsoid measure with

@@ -27,8 +27,8 @@
 //!    Otherwise insert `s`: the
 //!    facets it sees (flood fill from the popped facet over neighbours, `a·s − b >
 //!    FACET_EPS·s`) are removed, the horizon ridges are coned to `s`.
-//! 4. *Refine the upper bound* when a cap (iterations, facets: [`Tolerance::max_facets`],
-//!    at most [`MAX_FACETS`]) stopped the run
+//! 4. *Refine the upper bound* ([`Tolerance::refine_at_cap`]) when a cap (iterations,
+//!    facets: [`Tolerance::max_facets`], at most [`MAX_FACETS`]) stopped the run
 //!    before the gap was met: a local descent of `h_P(u)/h_L(u)` over directions from
 //!    the best queried direction and the lowest-key facets' normals. It only lowers the
 //!    upper bound, and every direction it evaluates is a supporting halfspace.
@@ -1459,7 +1459,7 @@ impl<'a> Engine<'a> {
             let facet_cap = tol.max_facets.min(MAX_FACETS);
             if gap_ok || self.queries >= tol.max_iterations || self.facets.len() >= facet_cap {
                 self.drop_last();
-                if !gap_ok {
+                if !gap_ok && tol.refine_at_cap {
                     // Stopped on a cap: tighten the upper bound.
                     upper = self.refine_at_stop(&best_dir, f, upper);
                 }
@@ -1471,7 +1471,9 @@ impl<'a> Engine<'a> {
                 // The step left the surface open: stop with the bounds certified before
                 // it (`lower` is the key of `f`, a facet of the closed surface that was;
                 // its data stays stored though the step removed it).
-                upper = self.refine_at_stop(&best_dir, f, upper);
+                if tol.refine_at_cap {
+                    upper = self.refine_at_stop(&best_dir, f, upper);
+                }
                 closed = false;
                 last = Some((f, f64::NAN));
                 break;

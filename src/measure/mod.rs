@@ -137,6 +137,13 @@ pub struct Tolerance {
     /// which bounds the memory): when reached, as for `max_iterations`. The closure proof
     /// always runs to [`engine::MAX_FACETS`].
     pub max_facets: usize,
+    /// When a cap stops the run before the gap is met, lower the upper bound by the local
+    /// descent of the engine's step 4 (each direction it tries is a supporting halfspace,
+    /// so the bound stays certified). The default; off where any supporting halfspace
+    /// below the lower bounds' scale will do (MaxScale's questions in the selection,
+    /// where the descent's support queries cost more than the expansion and changed no
+    /// layout: see [`crate::fixture::plan::select::SCALE_TOLERANCE`]).
+    pub refine_at_cap: bool,
 }
 
 impl Default for Tolerance {
@@ -145,6 +152,7 @@ impl Default for Tolerance {
             rel_gap: 1e-12,
             max_iterations: 200_000,
             max_facets: engine::MAX_FACETS,
+            refine_at_cap: true,
         }
     }
 }

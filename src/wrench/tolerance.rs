@@ -15,8 +15,8 @@
 //!   and "on the boundary" for the LP, and the LP's answer is the one reported as closure.
 //! - **On a hyperplane**: the engine's [`FACET_EPS`] (1e-12 of the scale) is tight because
 //!   its certified lower bound does not depend on it (only the surface's topology does);
-//!   the cover oracles' [`SEE_TOL`] and [`CONFIRM_TOL`] (1e-9 of `1 + |b|`) decide which
-//!   candidates see a facet, where a looser test only adds candidates to a sample.
+//!   the cover's [`SEE_TOL`] (1e-9 of `1 + |b|`) decides which candidates see a facet,
+//!   where a looser test only adds candidates to a sample.
 //! - **Rank**: one threshold, [`RANK_TOL`], for every numerical rank — singular values of
 //!   a grasp or locating matrix, of the bisense wrenches, of a force reduction, and the
 //!   distance of a point to an affine span — each relative to the largest of its kind.
@@ -44,14 +44,9 @@ pub const AFFINE_EPS: f64 = 1e-10;
 /// otherwise it is recomputed by orthogonalization.
 pub const NORMAL_EPS: f64 = 1e-14;
 
-/// The cover oracles' facet confirmation: a support query `h_R(a) − b` at most
-/// `CONFIRM_TOL · (1 + |b|)` confirms a facet of the inner polytope as a facet of
-/// `conv R` (no point of `R` lies beyond it).
-pub const CONFIRM_TOL: f64 = 1e-9;
-
-/// The cover oracles' visibility: a point lies beyond a hyperplane `a·x = b` (|a| = 1)
-/// when `a·p > b + SEE_TOL·(1+|b|)` (inside the expanding polytope and for `U_F`, "the
-/// points of U seeing F").
+/// The cover's visibility: a point lies beyond a hyperplane `a·x = b` (|a| = 1) when
+/// `a·p > b + SEE_TOL·(1+|b|)` (for `U_F`, "the points of U seeing F", and the keys of
+/// [`crate::measure::Target::key`]).
 pub const SEE_TOL: f64 = 1e-9;
 
 /// Numerical rank: a singular value below `RANK_TOL` times the largest counts as zero

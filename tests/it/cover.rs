@@ -8,7 +8,7 @@ use clampwise::synth::cover::{
     self, exhaustive_max_scale, exhaustive_min_cover, greedy_cover,
     oracle::Target,
     oracle::{measure_quality, recheck_quality},
-    Candidates, CoverMeasure, CoverOptions, ExpandingOracle, OracleKind,
+    Candidates, CoverMeasure, CoverOptions, EngineOracle, OracleKind,
 };
 use clampwise::wrench::{BodyFrame, ContactModel, FrictionOptions};
 use nalgebra::{DVector, Vector3};
@@ -92,7 +92,7 @@ fn min_cover_stays_within_4cdlnc_of_the_exhaustive_optimum() {
                 continue;
             }
             let target = 0.7 * rho_u;
-            let o = ExpandingOracle::new(Target::Ball);
+            let o = EngineOracle::new(Target::Ball);
             let star = exhaustive_min_cover(&cands, &o, target)
                 .unwrap()
                 .expect("U covers");
@@ -146,7 +146,7 @@ fn max_scale_reaches_the_exhaustive_optimum_of_seven_fingers_on_a_cube() {
     let (cands, best) = (0..20u64)
         .find_map(|s| {
             let c = cube_points(14, 500 + s);
-            let o = ExpandingOracle::new(Target::Ball);
+            let o = EngineOracle::new(Target::Ball);
             let (set, q) = exhaustive_max_scale(&c, &o, 7).unwrap()?;
             (q > 1e-6).then_some((c, (set, q)))
         })
@@ -181,7 +181,7 @@ fn max_scale_with_real_sampling_reaches_rho_star_in_r3() {
         .map(|_| DVector::from_fn(3, |_, _| rng.random_range(-1.0..1.0)).normalize())
         .collect();
     let cands = Candidates::from_points(3, pts).unwrap();
-    let o = ExpandingOracle::new(Target::Ball);
+    let o = EngineOracle::new(Target::Ball);
     let (_, rho_star) = exhaustive_max_scale(&cands, &o, 4).unwrap().unwrap();
     assert!(rho_star > 0.0);
     for seed in 0..2 {
@@ -219,7 +219,7 @@ fn greedy_baseline_and_randomized_cover_both_reach_the_target() {
     let rho_u = recheck(&cands, &all, &Target::Ball);
     assert!(rho_u > 0.0);
     let target = 0.6 * rho_u;
-    let o = ExpandingOracle::new(Target::Ball);
+    let o = EngineOracle::new(Target::Ball);
     let g = greedy_cover(&cands, &o, Some(target), None).unwrap();
     assert!(g.reached);
     assert!(recheck(&cands, &g.indices, &Target::Ball) >= target * (1.0 - 1e-9));
@@ -253,7 +253,7 @@ fn polytope_measures_agree_between_oracles() {
         let rho_u = recheck(&cands, &all, &l_set);
         assert!(rho_u > 0.0, "{}", measure.name());
         let target = 0.5 * rho_u;
-        for kind in [OracleKind::Expanding, OracleKind::LpRay, OracleKind::Engine] {
+        for kind in [OracleKind::LpRay, OracleKind::Engine] {
             let opts = CoverOptions {
                 oracle: kind,
                 ..CoverOptions::with_seed(2)
@@ -456,7 +456,7 @@ fn faces_version_compared_with_a_fixed_boundary_sample() {
     use clampwise::synth::cover::faces::face_cover;
     let mesh = clampwise::synth::cover::faces::l_bracket_mesh();
     let frame = BodyFrame::of_mesh(&mesh);
-    let o = ExpandingOracle::new(Target::Ball);
+    let o = EngineOracle::new(Target::Ball);
     let c = 8;
     let mut face_q = Vec::new();
     let mut sample_q = Vec::new();

@@ -486,7 +486,7 @@ pub fn face_cover(
 mod tests {
     use super::*;
     use crate::part::primitive::cuboid;
-    use crate::synth::cover::ExpandingOracle;
+    use crate::synth::cover::EngineOracle;
 
     #[test]
     fn test_meshes_are_closed_and_outward() {
@@ -517,7 +517,7 @@ mod tests {
     fn faces_maxscale_finds_a_closure_grasp_of_a_box() {
         let mesh = cuboid(Vector3::new(2.0, 2.0, 2.0));
         let frame = BodyFrame::of_mesh(&mesh);
-        let o = ExpandingOracle::new(Target::Ball);
+        let o = EngineOracle::new(Target::Ball);
         let r = face_cover(
             &mesh,
             &frame,
@@ -527,7 +527,7 @@ mod tests {
             None,
             &CoverOptions::with_seed(1),
         )
-        .expect("the expanding oracle does not fail");
+        .expect("the engine oracle does not fail");
         assert!(r.found && r.quality > 0.0, "{r:?}");
         assert!(r.contacts.len() >= 7);
     }

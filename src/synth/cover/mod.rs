@@ -52,8 +52,7 @@ pub use baselines::{
 };
 pub use find_cover::{exchange, find_cover, polish, prune, FindCoverOutcome, Mode};
 pub use oracle::{
-    BadFacetOracle, EngineOracle, ExpandingOracle, LpRayOracle, OracleAnswer, OracleFailure,
-    OracleResult, Target,
+    BadFacetOracle, EngineOracle, LpRayOracle, OracleAnswer, OracleFailure, OracleResult, Target,
 };
 
 /// The constant `k` of the success test `w(U_F) ≤ w(U)/(kc)`: the thesis's k = 2
@@ -241,13 +240,8 @@ impl CoverMeasure {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum OracleKind {
-    /// Expanding polytope on `conv R` (every measure; no hull of `R`), this module's own.
-    Expanding,
-    /// The measures module's engine with its early stop and certified refutations
-    /// (every measure; the default: on the covers of `benches/cover.rs` at n = 10³,
-    /// 0.15 s against the expanding oracle's 0.22 s in ℝ⁶ and, in ℝ¹², it is the one
-    /// whose all-candidates quality is exact — the expanding oracle's is a
-    /// budget-capped lower bound there).
+    /// The measures module's polytope engine with its early stop and certified
+    /// refutations (every measure; the default).
     #[default]
     Engine,
     /// One ray-shooting LP per vertex of `L` (polytope measures only; §4.3).
@@ -294,7 +288,6 @@ pub fn make_oracle(
     kind: OracleKind,
 ) -> Result<Box<dyn BadFacetOracle>, CoverError> {
     Ok(match (kind, target) {
-        (OracleKind::Expanding, g) => Box::new(ExpandingOracle::new(g.clone())),
         (OracleKind::Engine, g) => Box::new(EngineOracle::new(g.clone())),
         (OracleKind::LpRay, Target::Polytope(vs)) => Box::new(LpRayOracle {
             vertices: vs.clone(),

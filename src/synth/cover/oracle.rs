@@ -3,32 +3,31 @@
 //!
 //! Two oracles sit behind [`BadFacetOracle`]:
 //!
-//! - [`ExpandingOracle`] (the default, every `L`): the expanding-polytope iteration of
-//!   `ALGORITHMS.md` ("FIND BAD FACET without the hull of R"). It grows `Q ⊆ conv R` from a
-//!   simplex of points of `R`, always refining the facet `(a, b)` of `Q` with the smallest
-//!   key `b / h_L(a)`. When that key reaches the threshold `ρ₀`, `Q` (hence `R`) holds
-//!   `ρ₀·L`: a cover, certified by `Q`'s vertices. When the support query of `R` in
-//!   direction `a` returns no point beyond the facet (`h_R(a) − b ≤` [`CONFIRM_TOL`]), the
-//!   facet is a *confirmed* facet of `conv R`, spanned by `d` points of `R`, and, being the
-//!   minimum over `Q ⊇`-bounds, it is the facet of `conv R` nearest in the `L`-target: its
-//!   key is exactly `ρ_L(conv R)`. Only the part of `conv R` near that facet is built.
+//! - [`EngineOracle`] (the default, every `L`): the measures module's one polytope engine
+//!   ([`crate::measure::engine`]), the expanding-polytope iteration of `ALGORITHMS.md`
+//!   ("FIND BAD FACET without the hull of R"). It grows `Q ⊆ conv({0} ∪ R)` from support
+//!   queries, always refining the facet `(a, b)` of `Q` with the smallest key
+//!   `b / h_L(a)`. When that key reaches the threshold `ρ₀`, `Q` (hence `R`) holds
+//!   `ρ₀·L`: a cover, certified by the points at `Q`'s vertices (the engine's vertex
+//!   support). When the support query in direction `a` returns no point beyond the
+//!   facet, the facet is a *confirmed* facet of `conv R` and its key is exactly
+//!   `ρ_L(conv R)`. Only the part of `conv R` near that facet is built. A run stopped by
+//!   a cap answers with its certified lower bound and the best supporting halfspace it
+//!   queried. A polytope target without closure (task loads) goes to the LPs below.
 //! - [`LpRayOracle`] (polytope `L` given by vertices, the thesis's own method, §4.3
 //!   MinCover-P / MaxScale-P): one ray-shooting LP per vertex `q` of `L`, solved with
 //!   Clarabel; the LP gives `λ_R(q) = max{λ : λq ∈ conv R}` and its dual the facet hit by
-//!   the ray. It is the twin of the expanding oracle in the tests.
+//!   the ray. It is the engine's twin in the tests.
 //!
 //! `L` is the measures module's [`Target`], the one name for "which set L" across measure,
 //! cover and plan: the unit ball `h(a) = |a|`, the direct sum of one unit ball per body
 //! `h(a) = Σⱼ |a_j|` (blocks of 3 or 6), or a polytope given by vertices whose directions
 //! with `h(a) ≤ 0` constrain nothing (so `conv(V ∪ {0})` is covered). Any dimension.
 
-use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap};
-
 use nalgebra::DVector;
 
 pub use crate::measure::Target;
-pub use crate::wrench::tolerance::{CONFIRM_TOL, GAUGE_ZERO, RANK_TOL, SEE_TOL};
+pub use crate::wrench::tolerance::{GAUGE_ZERO, RANK_TOL, SEE_TOL};
 
 /// A hyperplane `normal·x = offset` (unit normal) with `conv R` on its negative side.
 #[derive(Debug, Clone, PartialEq)]
@@ -182,458 +181,10 @@ pub const REFUTE_STEPS: usize = 3;
 /// from the first five of a member's 45 wrenches).
 pub const REFUTE_RAYS: usize = 5;
 
-/// The expanding-polytope FIND BAD FACET (see the module docs); works for every [`Target`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExpandingOracle {
-    /// The target `L`.
-    pub target: Target,
-    /// Facets the polytope may create before the search answers with its best supporting
-    /// hyperplane instead of a confirmed facet (see [`DEFAULT_FACET_BUDGET`]).
-    pub facet_budget: usize,
-}
-
-/// Default facet budget of the expanding oracle. In ℝ³ and ℝ⁶ a search on a few thousand
-/// points stays well below it (confirmed facets, exact values); in ℝ^{6k} the facets near
-/// the minimum multiply (joins of the bodies' facets) and the budget keeps an iteration
-/// bounded: the answer is then the supporting hyperplane `a·x = h_R(a)` with the smallest
-/// `h_R(a)/h_L(a)` queried (an upper bound; valid for Lemma 4.2.2 when below `ρ₀`) with the
-/// certified lower bound `ρ_L(Q)`.
-pub const DEFAULT_FACET_BUDGET: usize = 20_000;
-
-#[derive(Debug, Clone)]
-struct HFacet {
-    verts: Vec<u32>,
-    normal: DVector<f64>,
-    offset: f64,
-    key: f64,
-    alive: bool,
-}
-
-#[derive(PartialEq)]
-struct HeapItem(f64, usize);
-impl Eq for HeapItem {}
-impl PartialOrd for HeapItem {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for HeapItem {
-    fn cmp(&self, o: &Self) -> Ordering {
-        // Min-heap on the key, then on the facet index (deterministic ties).
-        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-    }
-}
-
-/// The unit normal and offset of the hyperplane through `pts` (`d` points in ℝ^d), by
-/// Gaussian elimination with full pivoting on the differences (forward elimination, then
-/// back-substitution for the null vector); `None` when they are affinely dependent (a
-/// pivot at most [`RANK_TOL`] times the largest difference coordinate).
-pub fn hyperplane_through(pts: &[&DVector<f64>]) -> Option<(DVector<f64>, f64)> {
-    let d = pts[0].len();
-    let rows = d - 1;
-    let p0 = pts[0];
-    let mut m = vec![0.0; rows * d];
-    let mut scale: f64 = 0.0;
-    for i in 0..rows {
-        let (pi, row) = (pts[i + 1], &mut m[i * d..(i + 1) * d]);
-        for j in 0..d {
-            let v = pi[j] - p0[j];
-            row[j] = v;
-            scale = scale.max(v.abs());
-        }
-    }
-    let tiny = RANK_TOL * scale.max(f64::MIN_POSITIVE);
-    let mut col: Vec<usize> = (0..d).collect();
-    for r in 0..rows {
-        // Full pivot over the remaining block.
-        let (mut bi, mut bj, mut bv) = (r, r, 0.0);
-        for i in r..rows {
-            let row = &m[i * d..(i + 1) * d];
-            for (j, &c) in col.iter().enumerate().skip(r) {
-                let v = row[c].abs();
-                if v > bv {
-                    (bi, bj, bv) = (i, j, v);
-                }
-            }
-        }
-        if bv <= tiny {
-            return None;
-        }
-        if bi != r {
-            for j in 0..d {
-                m.swap(r * d + j, bi * d + j);
-            }
-        }
-        col.swap(r, bj);
-        let pc = col[r];
-        let piv = m[r * d + pc];
-        let (top, below) = m.split_at_mut((r + 1) * d);
-        let prow = &top[r * d..];
-        for row in below.chunks_exact_mut(d) {
-            let f = row[pc] / piv;
-            if f != 0.0 {
-                for &c in &col[r..] {
-                    row[c] -= f * prow[c];
-                }
-            }
-        }
-    }
-    // Back-substitution with the last pivot column's variable free (= 1).
-    let mut n = DVector::zeros(d);
-    n[col[d - 1]] = 1.0;
-    for r in (0..rows).rev() {
-        let row = &m[r * d..(r + 1) * d];
-        let mut acc = 0.0;
-        for &c in &col[r + 1..] {
-            acc += row[c] * n[c];
-        }
-        n[col[r]] = -acc / row[col[r]];
-    }
-    let len = n.norm();
-    if !(len.is_finite() && len > 0.0) {
-        return None;
-    }
-    n /= len;
-    let b = n.dot(p0);
-    Some((n, b))
-}
-
 /// Point sets at least this large are scanned in parallel by the support queries of the
-/// expanding oracle (rayon; the reduction keeps the first maximum, as the serial scan).
+/// find cover's weighted-sample scans (rayon; the reduction keeps the first maximum, as
+/// the serial scan).
 pub const PARALLEL_SCAN_MIN: usize = 16_384;
-
-fn argmax_dot(points: &[&DVector<f64>], a: &DVector<f64>) -> (usize, f64) {
-    if points.len() >= PARALLEL_SCAN_MIN {
-        use rayon::prelude::*;
-        let best = points
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| (i, a.dot(p)))
-            .reduce(
-                || (usize::MAX, f64::NEG_INFINITY),
-                |x, y| {
-                    // The larger value; on equal values the lower index (deterministic).
-                    if y.1 > x.1 || (y.1 == x.1 && y.0 < x.0) {
-                        y
-                    } else {
-                        x
-                    }
-                },
-            );
-        return if best.0 == usize::MAX {
-            (0, f64::NEG_INFINITY)
-        } else {
-            best
-        };
-    }
-    let mut best = (0, f64::NEG_INFINITY);
-    for (i, p) in points.iter().enumerate() {
-        let v = a.dot(p);
-        if v > best.1 {
-            best = (i, v);
-        }
-    }
-    best
-}
-
-/// Outcome of the initial simplex search.
-enum Start {
-    Simplex(Vec<usize>),
-    /// `R` spans a lower-dimensional affine space; a unit normal of it.
-    Flat(DVector<f64>),
-}
-
-fn initial_simplex(points: &[&DVector<f64>]) -> Start {
-    let d = points[0].len();
-    let scale = points
-        .iter()
-        .map(|p| p.amax())
-        .fold(0.0, f64::max)
-        .max(1e-300);
-    // p0: the point of largest norm (first on ties).
-    let mut i0 = 0;
-    let mut best = -1.0;
-    for (i, p) in points.iter().enumerate() {
-        let v = p.norm_squared();
-        if v > best {
-            best = v;
-            i0 = i;
-        }
-    }
-    let p0 = points[i0];
-    let mut chosen = vec![i0];
-    let mut basis: Vec<DVector<f64>> = Vec::new();
-    while chosen.len() < d + 1 {
-        let mut bi = usize::MAX;
-        let mut bd = -1.0;
-        let mut bres = DVector::zeros(d);
-        for (i, p) in points.iter().enumerate() {
-            let mut r = *p - p0;
-            for e in &basis {
-                let c = r.dot(e);
-                r.axpy(-c, e, 1.0);
-            }
-            let dist = r.norm();
-            if dist > bd {
-                bd = dist;
-                bi = i;
-                bres = r;
-            }
-        }
-        if bd <= RANK_TOL * scale || bi == usize::MAX {
-            // A normal orthogonal to the span: the coordinate axis with the largest
-            // residual after projection.
-            let mut best_axis = DVector::zeros(d);
-            let mut best_len = -1.0;
-            for j in 0..d {
-                let mut r = DVector::zeros(d);
-                r[j] = 1.0;
-                for e in &basis {
-                    let c = r.dot(e);
-                    r.axpy(-c, e, 1.0);
-                }
-                let l = r.norm();
-                if l > best_len {
-                    best_len = l;
-                    best_axis = r;
-                }
-            }
-            let n = best_axis / best_len.max(1e-300);
-            return Start::Flat(n);
-        }
-        basis.push(bres / bd);
-        chosen.push(bi);
-    }
-    Start::Simplex(chosen)
-}
-
-impl ExpandingOracle {
-    /// The oracle for `target`.
-    pub fn new(target: Target) -> Self {
-        ExpandingOracle {
-            target,
-            facet_budget: DEFAULT_FACET_BUDGET,
-        }
-    }
-
-    fn flat_answer(&self, points: &[&DVector<f64>], n: DVector<f64>) -> OracleAnswer {
-        let b = n.dot(points[0]);
-        let neg = -&n;
-        let k1 = self.target.key(&n, b);
-        let k2 = self.target.key(&neg, -b);
-        let (normal, offset, key) = if k2 < k1 { (neg, -b, k2) } else { (n, b, k1) };
-        OracleAnswer::Bad {
-            facet: BadFacet {
-                normal,
-                offset,
-                key,
-                confirmed: false,
-                lower: key.min(0.0),
-            },
-            support: (0..points.len()).collect(),
-        }
-    }
-}
-
-impl BadFacetOracle for ExpandingOracle {
-    fn find_bad_facet(
-        &self,
-        points: &[&DVector<f64>],
-        threshold: Option<f64>,
-    ) -> OracleResult<OracleAnswer> {
-        // P = conv({0} ∪ R): the `sum` force model (total force at most 1).
-        // The expanding polytope has no solver that can fail.
-        let Some(d) = points.first().map(|p| p.len()) else {
-            return Ok(self.run(points, threshold));
-        };
-        let zero = DVector::zeros(d);
-        let mut with_origin: Vec<&DVector<f64>> = Vec::with_capacity(points.len() + 1);
-        with_origin.extend_from_slice(points);
-        with_origin.push(&zero);
-        let n = points.len();
-        Ok(match self.run(&with_origin, threshold) {
-            OracleAnswer::Covered { lower, support } => OracleAnswer::Covered {
-                lower,
-                support: support.into_iter().filter(|&i| i < n).collect(),
-            },
-            OracleAnswer::Bad { facet, support } => OracleAnswer::Bad {
-                facet,
-                support: support.into_iter().filter(|&i| i < n).collect(),
-            },
-        })
-    }
-}
-
-impl ExpandingOracle {
-    /// The expanding polytope on `conv(points)` itself.
-    fn run(&self, points: &[&DVector<f64>], threshold: Option<f64>) -> OracleAnswer {
-        if points.is_empty() {
-            return OracleAnswer::empty_sample();
-        }
-        let d = points[0].len();
-        let simplex = match initial_simplex(points) {
-            Start::Simplex(s) => s,
-            Start::Flat(n) => return self.flat_answer(points, n),
-        };
-        let mut verts: Vec<usize> = simplex.clone();
-        let mut interior = DVector::zeros(d);
-        for &i in &simplex {
-            interior += points[i];
-        }
-        interior /= (d + 1) as f64;
-        let mut facets: Vec<HFacet> = Vec::new();
-        let mut heap = BinaryHeap::new();
-        let make = |vs: Vec<u32>, verts: &[usize]| -> Option<HFacet> {
-            let ps: Vec<&DVector<f64>> = vs.iter().map(|&v| points[verts[v as usize]]).collect();
-            let (mut n, mut b) = hyperplane_through(&ps)?;
-            if n.dot(&interior) > b {
-                n = -n;
-                b = -b;
-            }
-            let key = self.target.key(&n, b);
-            Some(HFacet {
-                verts: vs,
-                normal: n,
-                offset: b,
-                key,
-                alive: true,
-            })
-        };
-        for skip in 0..=d {
-            let vs: Vec<u32> = (0..=d as u32).filter(|&v| v as usize != skip).collect();
-            match make(vs, &verts) {
-                Some(f) => {
-                    heap.push(HeapItem(f.key, facets.len()));
-                    facets.push(f);
-                }
-                None => return self.flat_answer(points, DVector::from_element(d, 1.0).normalize()),
-            }
-        }
-        let mut best_up: Option<(f64, DVector<f64>, f64)> = None;
-        let support_of = |verts: &[usize]| {
-            let mut s = verts.to_vec();
-            s.sort_unstable();
-            s
-        };
-        loop {
-            let Some(HeapItem(key, fi)) = heap.pop() else {
-                // Cannot happen for a closed hull; answer conservatively.
-                return self.flat_answer(points, DVector::from_element(d, 1.0).normalize());
-            };
-            if !facets[fi].alive {
-                continue;
-            }
-            if let Some(t) = threshold {
-                if key >= t {
-                    return OracleAnswer::Covered {
-                        lower: key,
-                        support: support_of(&verts),
-                    };
-                }
-            }
-            let a = facets[fi].normal.clone();
-            let b = facets[fi].offset;
-            let (si, h) = argmax_dot(points, &a);
-            if h - b <= CONFIRM_TOL * (1.0 + b.abs()) {
-                let k = self.target.key(&a, h.max(b));
-                return OracleAnswer::Bad {
-                    facet: BadFacet {
-                        key: k,
-                        normal: a,
-                        offset: h.max(b),
-                        confirmed: true,
-                        lower: k,
-                    },
-                    support: support_of(&verts),
-                };
-            }
-            // The supporting hyperplane in direction a: an upper bound on ρ_L(conv R).
-            let ku = self.target.key(&a, h);
-            if best_up
-                .as_ref()
-                .is_none_or(|u: &(f64, DVector<f64>, f64)| ku < u.0)
-            {
-                best_up = Some((ku, a.clone(), h));
-            }
-            if facets.len() > self.facet_budget {
-                // Budget spent: answer with the best supporting hyperplane when it is bad
-                // (valid for Lemma 4.2.2, though not a confirmed facet), else keep going up
-                // to four times the budget.
-                let bad = best_up
-                    .as_ref()
-                    .is_some_and(|u| threshold.is_none_or(|t| u.0 < t));
-                if bad || facets.len() > 4 * self.facet_budget {
-                    let (ku, au, hu) = best_up.clone().unwrap_or((ku, a.clone(), h));
-                    return OracleAnswer::Bad {
-                        facet: BadFacet {
-                            key: ku,
-                            normal: au,
-                            offset: hu,
-                            confirmed: false,
-                            lower: key,
-                        },
-                        support: support_of(&verts),
-                    };
-                }
-            }
-            // Beneath–beyond step: remove the facets s sees, cone the horizon to s.
-            let s = points[si];
-            let new_v = verts.len() as u32;
-            verts.push(si);
-            let mut ridges: HashMap<Vec<u32>, u32> = HashMap::new();
-            let mut visible = Vec::new();
-            for (j, f) in facets.iter().enumerate() {
-                if f.alive && f.normal.dot(s) > f.offset + SEE_TOL * (1.0 + f.offset.abs()) {
-                    visible.push(j);
-                }
-            }
-            for &j in &visible {
-                facets[j].alive = false;
-                let vs = &facets[j].verts;
-                for skip in 0..vs.len() {
-                    let mut r: Vec<u32> = vs
-                        .iter()
-                        .enumerate()
-                        .filter(|&(k, _)| k != skip)
-                        .map(|(_, &v)| v)
-                        .collect();
-                    r.sort_unstable();
-                    *ridges.entry(r).or_insert(0) += 1;
-                }
-            }
-            let mut horizon: Vec<Vec<u32>> = ridges
-                .into_iter()
-                .filter(|&(_, c)| c == 1)
-                .map(|(r, _)| r)
-                .collect();
-            horizon.sort_unstable();
-            for mut r in horizon {
-                r.push(new_v);
-                match make(r, &verts) {
-                    Some(f) => {
-                        heap.push(HeapItem(f.key, facets.len()));
-                        facets.push(f);
-                    }
-                    None => {
-                        // Degenerate cone facet: stop with the supporting hyperplane in
-                        // the direction of the facet being refined (valid for Lemma 4.2.2
-                        // when its key is below the threshold).
-                        return OracleAnswer::Bad {
-                            facet: BadFacet {
-                                key: self.target.key(&a, h),
-                                normal: a,
-                                offset: h,
-                                confirmed: false,
-                                lower: key,
-                            },
-                            support: support_of(&verts),
-                        };
-                    }
-                }
-            }
-        }
-    }
-}
 
 /// The ray-shooting LP FIND BAD FACET for a polytope `L = conv(vertices ∪ {0})` (§4.3):
 /// for each vertex `q`, `λ_R(q)` and the facet of `conv R` the ray `0q` leaves through.
@@ -964,35 +515,8 @@ mod tests {
                 .iter()
                 .map(|f| f.offset)
                 .fold(f64::INFINITY, f64::min);
-            let got = ExpandingOracle::new(Target::Ball).quality(&refs).unwrap();
+            let got = EngineOracle::new(Target::Ball).quality(&refs).unwrap();
             assert!((got - want).abs() < 1e-7, "d={d} n={n}: {got} vs {want}");
-        }
-    }
-
-    #[test]
-    fn threshold_answers_are_consistent() {
-        let pts = random_points(50, 6, 7);
-        let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        let o = ExpandingOracle::new(Target::Ball);
-        let rho = o.quality(&refs).unwrap();
-        assert!(rho > 0.0);
-        match o.find_bad_facet(&refs, Some(rho * 0.9)).unwrap() {
-            OracleAnswer::Covered { lower, support } => {
-                assert!(lower >= rho * 0.9);
-                let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
-                assert!(o.quality(&sub).unwrap() >= rho * 0.9 - 1e-9);
-            }
-            other => panic!("expected cover, got {other:?}"),
-        }
-        match o.find_bad_facet(&refs, Some(rho * 1.1)).unwrap() {
-            OracleAnswer::Bad { facet, .. } => {
-                assert!(facet.confirmed);
-                assert!((facet.key - rho).abs() < 1e-7 || facet.key < rho * 1.1);
-                for p in &pts {
-                    assert!(facet.normal.dot(p) <= facet.offset + 1e-9);
-                }
-            }
-            other => panic!("expected a bad facet, got {other:?}"),
         }
     }
 
@@ -1016,7 +540,15 @@ mod tests {
                 OracleAnswer::Covered { lower, support } => {
                     assert!(lower >= 0.9 * rho && support.len() < n);
                     let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
-                    assert!(ExpandingOracle::new(Target::Ball).quality(&sub).unwrap() >= 0.9 * rho);
+                    // The hull twin: every facet of conv(support) is at least 0.9ρ away.
+                    let owned: Vec<DVector<f64>> = sub.iter().map(|p| (*p).clone()).collect();
+                    let sub_rho = ConvexHull::new(&owned)
+                        .unwrap()
+                        .facets
+                        .iter()
+                        .map(|f| f.offset)
+                        .fold(f64::INFINITY, f64::min);
+                    assert!(sub_rho >= 0.9 * rho * (1.0 - 1e-9), "{sub_rho} < 0.9·{rho}");
                 }
                 other => panic!("expected a cover, got {other:?}"),
             }
@@ -1113,7 +645,7 @@ mod tests {
         }
         .quality(&refs)
         .unwrap();
-        let epa = ExpandingOracle::new(Target::Polytope(axes))
+        let epa = EngineOracle::new(Target::Polytope(axes))
             .quality(&refs)
             .unwrap();
         assert!((lp - epa).abs() < 1e-5, "{lp} vs {epa}");
@@ -1130,7 +662,7 @@ mod tests {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        assert!(ExpandingOracle::new(Target::Ball).quality(&refs).unwrap() <= 1e-12);
+        assert!(EngineOracle::new(Target::Ball).quality(&refs).unwrap() <= 1e-12);
         // Coplanar points.
         let flat: Vec<DVector<f64>> = random_points(10, 3, 6)
             .into_iter()
@@ -1140,7 +672,7 @@ mod tests {
             })
             .collect();
         let refs: Vec<&DVector<f64>> = flat.iter().collect();
-        assert!(ExpandingOracle::new(Target::Ball).quality(&refs).unwrap() <= 1e-12);
+        assert!(EngineOracle::new(Target::Ball).quality(&refs).unwrap() <= 1e-12);
     }
 
     #[test]
@@ -1188,120 +720,6 @@ mod tests {
                 }
                 a => panic!("{a:?}"),
             }
-        }
-    }
-    /// The slow twin of [`hyperplane_through`]: the null vector of the differences from
-    /// nalgebra's SVD (the right singular vector of the smallest singular value).
-    fn hyperplane_by_svd(pts: &[&DVector<f64>]) -> (DVector<f64>, f64) {
-        let d = pts[0].len();
-        let mut m = nalgebra::DMatrix::zeros(d, d);
-        for i in 1..d {
-            for j in 0..d {
-                m[(i - 1, j)] = pts[i][j] - pts[0][j];
-            }
-        }
-        // The last row stays zero: the matrix has a null vector.
-        let svd = m.svd(false, true);
-        let vt = svd.v_t.expect("v_t requested");
-        let k = (0..d)
-            .min_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
-            .expect("d > 0");
-        let n: DVector<f64> = vt.row(k).transpose().normalize();
-        let b = n.dot(pts[0]);
-        (n, b)
-    }
-
-    #[test]
-    fn hyperplane_through_agrees_with_the_svd_twin() {
-        for (d, seed) in [(3, 1), (6, 2), (12, 3), (24, 4)] {
-            for t in 0..40 {
-                let ps = random_points(d, d, 100 * seed + t);
-                let refs: Vec<&DVector<f64>> = ps.iter().collect();
-                let (n, b) = hyperplane_through(&refs).expect("general position");
-                assert!((n.norm() - 1.0).abs() < 1e-12);
-                for p in &ps {
-                    assert!((n.dot(p) - b).abs() < 1e-10, "d = {d}: residual");
-                }
-                let (m, c) = hyperplane_by_svd(&refs);
-                let sign = if n.dot(&m) < 0.0 { -1.0 } else { 1.0 };
-                assert!((&n - &m * sign).amax() < 1e-8, "d = {d}: normals differ");
-                assert!((b - c * sign).abs() < 1e-8);
-            }
-        }
-        // Affinely dependent points: none.
-        let ps = random_points(2, 6, 9);
-        let pts: Vec<DVector<f64>> = (0..6)
-            .map(|i| &ps[0] + (&ps[1] - &ps[0]) * (i as f64))
-            .collect();
-        let refs: Vec<&DVector<f64>> = pts.iter().collect();
-        assert!(hyperplane_through(&refs).is_none());
-    }
-
-    #[test]
-    fn hyperplane_through_simplex_vertices() {
-        let e: Vec<DVector<f64>> = (0..4)
-            .map(|i| {
-                let mut v = DVector::zeros(4);
-                v[i] = 1.0;
-                v
-            })
-            .collect();
-        let refs: Vec<&DVector<f64>> = e.iter().collect();
-        let (n, b) = hyperplane_through(&refs).unwrap();
-        assert!((b.abs() - 0.5).abs() < 1e-12);
-        assert!((n.amax() - 0.5).abs() < 1e-12);
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    use crate::part::primitive::cuboid;
-    use crate::synth::cover::faces::{contact_candidates, sample_boundary};
-    use crate::wrench::BodyFrame;
-    use crate::wrench::{ContactModel, FrictionOptions};
-    use nalgebra::Vector3;
-
-    #[test]
-    #[ignore]
-    fn timing_r12() {
-        let b = cuboid(Vector3::new(3.0, 2.0, 1.0));
-        let f = BodyFrame::of_mesh(&b);
-        for n in [20usize, 40, 80, 160] {
-            let mut pts: Vec<_> = sample_boundary(&b, n / 2, 1)
-                .into_iter()
-                .map(|p| (0, p))
-                .collect();
-            pts.extend(sample_boundary(&b, n / 2, 2).into_iter().map(|p| (1, p)));
-            let c = contact_candidates(
-                &pts,
-                ContactModel::Coulomb { mu: 0.5 },
-                &[f, f],
-                &FrictionOptions {
-                    cone_points: 6,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            let all: Vec<usize> = (0..c.len()).collect();
-            let p = c.points_of(&all);
-            let t = std::time::Instant::now();
-            let q1 = ExpandingOracle::new(Target::Ball).quality(&p).unwrap();
-            let t1 = t.elapsed().as_secs_f64();
-            let t = std::time::Instant::now();
-            let q2 = EngineOracle::new(Target::Ball).quality(&p).unwrap();
-            let t2 = t.elapsed().as_secs_f64();
-            let t = std::time::Instant::now();
-            let a3 = ExpandingOracle::new(Target::Ball)
-                .find_bad_facet(&p, Some(0.5 * q1))
-                .unwrap();
-            let t3 = t.elapsed().as_secs_f64();
-            let t = std::time::Instant::now();
-            let a4 = EngineOracle::new(Target::Ball)
-                .find_bad_facet(&p, Some(0.5 * q1))
-                .unwrap();
-            let t4 = t.elapsed().as_secs_f64();
-            eprintln!("n={n}: exact expanding {q1:.5} {t1:.3}s engine {q2:.5} {t2:.3}s; threshold expanding {:.4} {t3:.3}s engine {:.4} {t4:.3}s", a3.quality(), a4.quality());
         }
     }
 }
