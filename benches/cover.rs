@@ -3,8 +3,9 @@
 //! (μ = 0.5, 6 rays per ring: 7 wrenches per candidate), in ℝ⁶ (one body, n = 10³, 10⁴,
 //! 10⁵) and ℝ¹² (two bodies, n = 10³, 3·10³, 10⁴). The target is half of the exact quality
 //! of all of `U` (the engine's). The cover and the greedy baseline both run with the
-//! engine oracle (the one polytope engine; the greedy's rows below were measured with the
-//! cover module's former expanding oracle, deleted since), the greedy up to
+//! engine oracle (the one polytope engine), the greedy's capped at
+//! [`SCALE_TOLERANCE`]'s 40,000 facets as the selection's MaxScale questions are (the
+//! cover module's former expanding oracle had a 20,000-facet budget), the greedy up to
 //! n = 10⁴ in ℝ⁶ and n = 3·10³ in ℝ¹² (`greedy-all` runs it on every case). A timed harness
 //! that prints one table row per case (the runs are seconds long, too long for criterion's
 //! repeated sampling).
@@ -41,6 +42,7 @@
 
 use std::time::Instant;
 
+use clampwise::fixture::plan::select::SCALE_TOLERANCE;
 use clampwise::part::primitive::cuboid;
 use clampwise::synth::cover::faces::{contact_candidates, l_bracket_mesh, sample_boundary};
 use clampwise::synth::cover::oracle::recheck_quality;
@@ -165,7 +167,12 @@ fn main() {
             3_000
         };
         let (tg, gs, gq) = if n <= greedy_max && !ours_only {
-            let o = EngineOracle::new(Target::Ball);
+            // Capped as the selection's MaxScale questions are: the exact engine's
+            // answers on every growth step took more than 15 minutes at n = 3·10³ in ℝ¹².
+            let o = EngineOracle {
+                tolerance: SCALE_TOLERANCE,
+                ..EngineOracle::new(Target::Ball)
+            };
             let t1 = Instant::now();
             let g = greedy_cover(&cands, &o, Some(target), None)
                 .expect("the engine oracle does not fail");

@@ -544,7 +544,8 @@ pub const ENGINE_MAX_DIM: usize = 12;
 
 /// The ellipsoid measure above [`ENGINE_MAX_DIM`] as honest bounds (the cutting-plane SOCP
 /// of [`ellipsoid_measure`] runs dozens of engine runs, too slow in ℝ^{18} and up); the
-/// plan's figure and `clampwise measure` both come from here.
+/// plan's figure and `clampwise measure` both come from here. `set` is the support set
+/// of `sys` under the options' force model.
 ///
 /// - The cutting planes on the LP bounds
 ///   ([`ellipsoid_by_sections`]) give the *lower* bound, the best
@@ -558,10 +559,10 @@ pub const ENGINE_MAX_DIM: usize = 12;
 ///   centroids (one admissible choice of reference points).
 pub fn ellipsoid_high_dim(
     sys: &WrenchSystem,
+    set: &SupportSet,
     opts: &MeasureOptions,
 ) -> Result<MeasureResult, MeasureError> {
     let model = opts.model.clone().unwrap_or(ForceModel::Sum);
-    let set = SupportSet::from_system(sys, &model)?;
     let b = sys.space.block_dim();
     let nf = if sys.space == Space::Planar { 2 } else { 3 };
     let mut upper = f64::INFINITY;
@@ -607,7 +608,7 @@ pub fn ellipsoid_high_dim(
         upper = upper.min(on_forces.bounds.upper);
     }
     let by_sections = ellipsoid_by_sections(
-        &set,
+        set,
         sys.space,
         sys.bodies,
         force_cuts,
@@ -630,7 +631,7 @@ pub fn ellipsoid_high_dim(
         }
         None => {
             // The ball measure's upper bound holds at the centroids only: not used.
-            let mut r = super::measure(MeasureKind::Ball, sys, opts)?;
+            let mut r = super::measure_on(MeasureKind::Ball, sys, set, opts)?;
             r.bounds.method = "ball-at-references-and-force-support";
             r.reference_offset = Some(vec![vec![0.0; nf]; sys.bodies]);
             r

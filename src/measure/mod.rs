@@ -397,6 +397,17 @@ pub fn measure(
 ) -> Result<MeasureResult, MeasureError> {
     let model = opts.model.clone().unwrap_or(ForceModel::Sum);
     let support = SupportSet::from_system(sys, &model)?;
+    measure_on(kind, sys, &support, opts)
+}
+
+/// [`measure`] on `support`, the support set of `sys` under the options' force model.
+fn measure_on(
+    kind: MeasureKind,
+    sys: &WrenchSystem,
+    support: &SupportSet,
+    opts: &MeasureOptions,
+) -> Result<MeasureResult, MeasureError> {
+    let model = opts.model.clone().unwrap_or(ForceModel::Sum);
     let dim = sys.dim;
     let block = sys.space.block_dim();
     let target = match kind {
@@ -418,10 +429,10 @@ pub fn measure(
             polytope::task_target(loads, dim)?
         }
         MeasureKind::Ellipsoid if dim > ellipsoid::ENGINE_MAX_DIM => {
-            return ellipsoid::ellipsoid_high_dim(sys, opts);
+            return ellipsoid::ellipsoid_high_dim(sys, support, opts);
         }
         MeasureKind::Ellipsoid => {
-            let r = ellipsoid::ellipsoid_measure(&support, sys.space, sys.bodies, &opts.tolerance)?;
+            let r = ellipsoid::ellipsoid_measure(support, sys.space, sys.bodies, &opts.tolerance)?;
             return Ok(MeasureResult {
                 kind,
                 force_model: model.name(),
@@ -434,7 +445,7 @@ pub fn measure(
             });
         }
     };
-    let mut res = engine::run(&support, &target, &opts.tolerance, None);
+    let mut res = engine::run(support, &target, &opts.tolerance, None);
     let mut notes = Vec::new();
     if matches!(
         kind,
@@ -445,7 +456,7 @@ pub fn measure(
         // the engine gave up before enclosing the origin, a positive axis-ray lower bound
         // for the ball proves closure (a ball about the origin lies in P). A failed LP
         // keeps the engine's certified result and says so in the notes.
-        match lp_bounds(&support, &target, block) {
+        match lp_bounds(support, &target, block) {
             Ok((Some(lp), ball_radius)) => {
                 if res.closure {
                     res.bounds = cross::tighten(res.bounds, Some(lp));
@@ -463,7 +474,7 @@ pub fn measure(
     }
     if kind == MeasureKind::Task && !res.closure {
         if let Target::Polytope(vs) = &target {
-            let lp = polytope::task_lp(&support, vs)?;
+            let lp = polytope::task_lp(support, vs)?;
             res.bounds = Bounds::new(lp, lp, res.bounds.iterations, "ray-shooting-lp");
         }
     }

@@ -322,23 +322,27 @@ impl EngineOracle {
     }
 }
 
-impl BadFacetOracle for EngineOracle {
-    /// Rays toward the target's points that maximize each removed point (for the ball, the
-    /// point's direction), each followed by up to [`REFUTE_STEPS`] − 1 steps of the dual
-    /// ascent of [`crate::measure::sections`]: a dual `y` with `h_R(y)/h_L(y) < threshold`,
-    /// `h_R` evaluated exactly, refutes. A failed LP proves nothing (the engine answers).
-    fn refute(
+impl EngineOracle {
+    /// `P = conv({0} ∪ points)` as the engine's support set.
+    fn support_set(points: &[&DVector<f64>]) -> crate::measure::engine::SupportSet {
+        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
+        crate::measure::engine::SupportSet::hull(&owned)
+    }
+
+    /// [`BadFacetOracle::refute`] on `set`, the support set of the points.
+    fn refute_on(
         &self,
-        points: &[&DVector<f64>],
+        set: &crate::measure::engine::SupportSet,
         toward: &[&DVector<f64>],
         threshold: f64,
     ) -> Option<BadFacet> {
-        use crate::measure::{engine::SupportSet, polytope::RayShooter, sections::dual_ascent};
-        let d = points.first()?.len();
-        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-        let set = SupportSet::hull(&owned);
+        use crate::measure::{polytope::RayShooter, sections::dual_ascent};
+        if set.is_empty() {
+            return None;
+        }
+        let d = set.dim();
         let target = &self.target;
-        let mut sh = RayShooter::new(&set);
+        let mut sh = RayShooter::new(set);
         for w in toward.iter().filter(|w| w.len() == d).take(REFUTE_RAYS) {
             let mut below: Option<DVector<f64>> = None;
             let visit = |v: f64, y: &DVector<f64>| {
@@ -364,15 +368,15 @@ impl BadFacetOracle for EngineOracle {
         None
     }
 
-    fn find_bad_facet(
+    /// [`BadFacetOracle::find_bad_facet`] on `set`, the support set of `points`.
+    fn answer_on(
         &self,
+        set: &crate::measure::engine::SupportSet,
         points: &[&DVector<f64>],
         threshold: Option<f64>,
     ) -> OracleResult<OracleAnswer> {
-        use crate::measure::{engine, engine::SupportSet};
-        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-        let set = SupportSet::hull(&owned);
-        let res = engine::run(&set, &self.target, &self.tolerance, threshold);
+        use crate::measure::engine;
+        let res = engine::run(set, &self.target, &self.tolerance, threshold);
         // The engine has no solver that can fail (it answers from support queries).
         if res.reached_threshold {
             return Ok(OracleAnswer::Covered {
@@ -439,6 +443,46 @@ impl BadFacetOracle for EngineOracle {
                 lower: res.bounds.lower,
                 support: all,
             },
+        })
+    }
+}
+
+impl BadFacetOracle for EngineOracle {
+    /// Rays toward the target's points that maximize each removed point (for the ball, the
+    /// point's direction), each followed by up to [`REFUTE_STEPS`] − 1 steps of the dual
+    /// ascent of [`crate::measure::sections`]: a dual `y` with `h_R(y)/h_L(y) < threshold`,
+    /// `h_R` evaluated exactly, refutes. A failed LP proves nothing (the engine answers).
+    fn refute(
+        &self,
+        points: &[&DVector<f64>],
+        toward: &[&DVector<f64>],
+        threshold: f64,
+    ) -> Option<BadFacet> {
+        self.refute_on(&Self::support_set(points), toward, threshold)
+    }
+
+    fn find_bad_facet(
+        &self,
+        points: &[&DVector<f64>],
+        threshold: Option<f64>,
+    ) -> OracleResult<OracleAnswer> {
+        self.answer_on(&Self::support_set(points), points, threshold)
+    }
+
+    /// As the default, with one support set for the refutation and the engine.
+    fn covers_without(
+        &self,
+        points: &[&DVector<f64>],
+        removed: &[&DVector<f64>],
+        threshold: f64,
+    ) -> OracleResult<Option<Vec<usize>>> {
+        let set = Self::support_set(points);
+        if self.refute_on(&set, removed, threshold).is_some() {
+            return Ok(None);
+        }
+        Ok(match self.answer_on(&set, points, Some(threshold))? {
+            OracleAnswer::Covered { support, .. } => Some(support),
+            OracleAnswer::Bad { .. } => None,
         })
     }
 }
