@@ -15,21 +15,28 @@
 //! the cover's seed (default 1); `ours` skips the greedy; `greedy-all` runs the greedy on
 //! every case.
 //!
-//! ## Measured (2026-12-24, one run each, 2 cores, nothing else running)
+//! ## Measured (2026-12-24, one run each, 2 cores)
 //!
-//! `cargo bench --bench cover` (the n = 3·10³ row: `-- r12 n=3000`):
+//! `cargo bench --bench cover -- r6`, `-- r6 n=1000`, `-- quick` and `-- r12 n=3000`, the
+//! greedy with the capped engine oracle (the ℝ⁶ n = 10⁴ row with the exact one, which
+//! does not reach the cap there; the ℝ¹² n = 10⁴ row, without a greedy, is the morning's):
 //!
 //! | space | n | target | cover time s | size | before pruning | quality | greedy time s | greedy size | greedy quality | speed-up |
 //! |---|---|---|---|---|---|---|---|---|---|---|
-//! | ℝ⁶ | 1000 | 0.3156 | 0.06 | 6 | 25 | 0.3323 | 0.19 | 6 | 0.3327 | 3.3× |
-//! | ℝ⁶ | 10000 | 0.3276 | 0.12 | 6 | 43 | 0.3398 | 2.22 | 8 | 0.3774 | 19.1× |
-//! | ℝ⁶ | 100000 | 0.3352 | 0.31 | 6 | 26 | 0.3428 | - | - | - | - |
-//! | ℝ¹² | 1000 | 0.1619 | 1.56 | 13 | 65 | 0.1621 | 35.77 | 12 | 0.1622 | 22.9× |
-//! | ℝ¹² | 3000 | 0.1653 | 4.30 | 13 | 61 | 0.1654 | 256.67 | 18 | 0.1856 | 59.6× |
+//! | ℝ⁶ | 1000 | 0.3156 | 0.08 | 6 | 25 | 0.3323 | 0.001 | 6 | 0.3382 | 0.01× |
+//! | ℝ⁶ | 10000 | 0.3276 | 0.11 | 6 | 43 | 0.3398 | 0.87 | 7 | 0.3815 | 7.6× |
+//! | ℝ⁶ | 100000 | 0.3352 | 0.32 | 6 | 26 | 0.3428 | - | - | - | - |
+//! | ℝ¹² | 1000 | 0.1619 | 1.85 | 13 | 65 | 0.1621 | 7.44 | 12 | 0.1649 | 4.0× |
+//! | ℝ¹² | 3000 | 0.1653 | 5.54 | 13 | 61 | 0.1654 | 108.70 | 15 | 0.1731 | 19.6× |
 //! | ℝ¹² | 10000 | 0.1633 | 3.49 | 14 | 61 | 0.1634 | - | - | - | - |
 //!
 //! The greedy ratio in ℝ¹² (our size over the greedy's): 13/12 = 1.08 at n = 10³ and
-//! 13/18 = 0.72 at n = 3·10³. Above ℝ⁶ the pruning is backward elimination only (no refine
+//! 13/15 = 0.87 at n = 3·10³. In ℝ⁶ at n = 10³ the greedy with the engine oracle is faster
+//! than the randomized cover (six exact engine runs on a few points each); from n = 10⁴ the
+//! cover's sampling wins. With the former expanding oracle the greedy took 0.19 / 2.22 s in
+//! ℝ⁶ and 35.77 / 256.67 s in ℝ¹² (sizes 6 / 8 and 12 / 18); the exact engine oracle ran
+//! past 15 minutes at n = 3·10³ in ℝ¹², hence the cap. Above ℝ⁶ the pruning is backward
+//! elimination only (no refine
 //! greedy, no exchange); each drop is first tried as a certified refutation (rays toward
 //! the removed candidate's wrenches, a few dual-ascent steps) before the engine's
 //! threshold run, and the quality before pruning is computed beside the pruning.
@@ -181,7 +188,7 @@ fn main() {
                 .expect("the ball needs no LP")
                 .0;
             (
-                format!("{tg:.2}"),
+                format!("{tg:.3}"),
                 g.indices.len().to_string(),
                 format!("{gq:.4}"),
             )
@@ -195,7 +202,7 @@ fn main() {
         );
         let speedup = tg
             .parse::<f64>()
-            .map_or("-".to_string(), |t| format!("{:.1}×", t / t_cover));
+            .map_or("-".to_string(), |t| format!("{:.2}×", t / t_cover));
         let cs: Vec<String> = r.rounds.iter().map(|x| x.c.to_string()).collect();
         println!(
             "| ℝ{} | {n} | {target:.4} | {t_cover:.2} | {} | {} | {q:.4} | {} | {} ({}) | {tg} | {gs} | {gq} | {speedup} |",
