@@ -2000,7 +2000,7 @@ mod stack_tests {
 
     #[test]
     fn a_run_stopped_by_its_facet_cap_brackets_the_exact_value() {
-        let (mut capped, mut closed) = (0, 0);
+        let (mut capped, mut closed, mut lowered) = (0, 0, 0);
         for seed in 0..24 {
             let set = SupportSet::hull(&stack(seed));
             for target in [Target::BallPerBody { block: 6 }, Target::Ball] {
@@ -2021,15 +2021,36 @@ mod stack_tests {
                     b.lower <= v * (1.0 + 1e-9) && v <= b.upper * (1.0 + 1e-9),
                     "{seed}: {b:?} against {v}"
                 );
+                // Without the descent at the cap: the same expansion (same lower bound),
+                // an upper bound that still brackets and that the descent only lowers.
+                let plain = run(
+                    &set,
+                    &target,
+                    &Tolerance {
+                        refine_at_cap: false,
+                        ..tol
+                    },
+                    None,
+                );
+                let p = &plain.bounds;
+                assert_eq!(p.lower, b.lower, "{seed}");
+                assert!(
+                    v <= p.upper * (1.0 + 1e-9) && b.upper <= p.upper,
+                    "{seed}: {p:?} against {v} and {b:?}"
+                );
                 if !b.exact {
                     capped += 1;
+                    if b.upper < p.upper {
+                        lowered += 1;
+                    }
                 }
             }
         }
         assert!(
-            closed >= 8 && capped * 2 >= closed,
-            "runs in closure {closed}, stopped by the cap {capped}"
+            closed >= 8 && capped * 2 >= closed && lowered > 0,
+            "runs in closure {closed}, stopped by the cap {capped}, upper bound lowered by the descent {lowered}"
         );
+        eprintln!("capped {capped} of {closed}; the descent lowered {lowered} upper bounds");
     }
 
     #[test]
