@@ -29,7 +29,7 @@ pub const MAX_MOVES: usize = 100_000;
 pub struct Convex {
     /// Hull vertices, counter-clockwise.
     pub v: Vec<Vector2<f64>>,
-    /// Outward normal angle of edge k (from v[k] to v[k+1]), in [0, 2π).
+    /// Outward normal angle of edge k (from `v[k]` to `v[k+1]`), in [0, 2π).
     pub beta: Vec<f64>,
 }
 
@@ -234,7 +234,7 @@ fn meet(a: f64, ha: f64, b: f64, hb: f64) -> Option<Vector2<f64>> {
 }
 
 /// The triangle of three supporting lines at normal angles `alphas` (CCW order): its
-/// vertices V[i] = L_i ∩ L_{i+1}, or `None` when it is unbounded (an angle between
+/// vertices `V[i] = L_i ∩ L_{i+1}`, or `None` when it is unbounded (an angle between
 /// consecutive normals of π or more).
 pub fn triangle(poly: &Convex, alphas: [f64; 3]) -> Option<[Vector2<f64>; 3]> {
     for i in 0..3 {

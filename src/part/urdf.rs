@@ -1,9 +1,10 @@
 //! URDF files as assemblies of rigid bodies.
 //!
-//! - Every link with geometry becomes a [`Body`]; links without geometry are skipped with a
-//!   note. `<collision>` geometry is preferred, `<visual>` is the fallback, and the body says
-//!   which ([`GeometrySource`]). Several geometries of one link are merged into one mesh
-//!   (their volumes add; overlapping geometries are counted twice).
+//! - Every link with geometry becomes a [`Body`](crate::part::body::Body); links without
+//!   geometry are skipped with a note. `<collision>` geometry is preferred, `<visual>` is
+//!   the fallback, and the body says which ([`GeometrySource`]). Several geometries of one
+//!   link are merged into one mesh (their volumes add; overlapping geometries are counted
+//!   twice).
 //! - Geometry kinds: mesh (STL or OBJ, with `scale`; mesh files are in metres as URDF
 //!   specifies), box, cylinder, sphere and capsule (tessellated, see [`Tessellation`]).
 //! - Poses: URDF `rpy` is fixed-axis roll–pitch–yaw, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`. The

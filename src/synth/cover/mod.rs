@@ -13,7 +13,7 @@
 //!   size `c` exists (Lemma 4.2.4's counting argument, [`RoundReport::failed_early`]).
 //! - [`max_scale`]: FIND COVER for the given `c` with the oracle always returning the
 //!   nearest facet; the best scale seen over the run is kept (§4.3 MaxScale).
-//! - FIND COVER ([`find_cover`]): multiplicative reweighting. Each candidate is sampled with
+//! - FIND COVER ([`find_cover()`](find_cover::find_cover)): multiplicative reweighting. Each candidate is sampled with
 //!   `Pr(p) = 1 − (1 − w_p/w(U))^s`, `s = 4cd ln c` (resampled while `|R| > 4s`); FIND BAD
 //!   FACET ([`oracle`]) returns a facet `F` of `conv R` (`a·x ≤ b`); `U_F` = candidates
 //!   with a wrench `p` with `a·p > b`; when `w(U_F) ≤ w(U)/(kc)` (k = [`K_THESIS`] = 2) the
