@@ -19,6 +19,9 @@
 //!   (`before`), and also with the block sections and the dual ascent
 //!   (`after`, `measure::sections`); the probe prints the relative gap of each.
 //!
+//! - `figures-stacks/sections-vs-exact/{ball,ball-k}/2`: on 20 two-body stacks (ℝ¹²) the
+//!   block sections' lower and upper bounds against the engine's exact value.
+//!
 //! - `figures-stacks/{before,after}/{ball,ball-k}/k`: the same on 20 random stacked
 //!   assemblies each (a plate, blocks in its pockets, pins in the blocks, friction
 //!   0.2–0.5: `tests/it/stacks.rs`) for k = 3 (ℝ¹⁸) and k = 4 (ℝ²⁴), probe only: each
@@ -36,6 +39,12 @@
 //! CPU per case): median (largest) gap 12.9 % (24.1 %) in ℝ¹⁸ at 0.53 s, 12.9 % (23.6 %)
 //! in ℝ²⁴ at 1.33 s; before the SOCP retries (looser tolerance, then the nearest quarter
 //! of the cuts) one stack in each set kept only the pure-force upper bound (69 %, 62 %).
+//!
+//! `figures-stacks/sections-vs-exact` (2026-12-24, 17 of the 20 stacks have an exact value
+//! within the engine's caps): lower/exact median 0.870 (smallest 0.771) for the ball and
+//! 0.845 (0.723) for ball-k, upper/exact median 1.0000 (largest 1.0125, 1.0209): the dual
+//! ascent's upper bound is the exact value on most stacks, and the gap is the sections'
+//! lower bound (the harmonic and quadratic combinations over the blocks).
 //!
 //! Before each case its value, bounds and number of support queries are printed to stderr
 //! with the CPU time per run of this thread (load-independent, unlike criterion's wall
@@ -492,6 +501,7 @@ fn bench_figures(c: &mut Criterion) {
 const STACK_SEEDS: u64 = 20;
 
 fn bench_stacks(_c: &mut Criterion) {
+    stacks_sections_against_exact();
     for k in [3usize, 4] {
         stacks_ellipsoid(k);
         for (tname, target) in [
@@ -521,6 +531,53 @@ fn bench_stacks(_c: &mut Criterion) {
                 }
                 print_gap_summary(&label, gaps, cpu);
             }
+        }
+    }
+}
+
+/// `figures-stacks/sections-vs-exact/{ball,ball-k}/2`: on 20 two-body stacks (ℝ¹², where
+/// the engine's exact value is affordable) how far each side of the block sections'
+/// bracket lies from the exact value: the lower bound's ratio `lower/ρ` and the upper
+/// bound's `upper/ρ` (the loose side is the one to improve in ℝ^{18} and up).
+fn stacks_sections_against_exact() {
+    for (tname, target) in [
+        ("ball", Target::Ball),
+        ("ball-k", Target::BallPerBody { block: 6 }),
+    ] {
+        let label = format!("figures-stacks/sections-vs-exact/{tname}/2");
+        if !wanted(&label) {
+            continue;
+        }
+        let (mut low, mut up) = (Vec::new(), Vec::new());
+        for seed in 0..STACK_SEEDS {
+            let sys = stacks::stacked_assembly(seed, 2);
+            let set = SupportSet::from_system(&sys, &ForceModel::Sum).unwrap();
+            let exact = engine::run(&set, &target, &Tolerance::default(), None);
+            if !(exact.closure && exact.bounds.exact) {
+                eprintln!("{label}/seed-{seed}: no exact value ({:?})", exact.bounds);
+                continue;
+            }
+            let v = exact.bounds.value;
+            let b = sections::section_bounds(&set, &target, 6).unwrap().unwrap();
+            eprintln!(
+                "{label}/seed-{seed}: exact {v:.6}, sections [{:.6}, {:.6}]: lower/exact {:.3}, upper/exact {:.4}",
+                b.lower,
+                b.upper,
+                b.lower / v,
+                b.upper / v
+            );
+            low.push(b.lower / v);
+            up.push(b.upper / v);
+        }
+        low.sort_by(f64::total_cmp);
+        up.sort_by(f64::total_cmp);
+        if let (Some(l), Some(u)) = (low.first(), up.last()) {
+            eprintln!(
+                "{label}: {} stacks, lower/exact median {:.3} (smallest {l:.3}), upper/exact median {:.4} (largest {u:.4})",
+                low.len(),
+                low[low.len() / 2],
+                up[up.len() / 2]
+            );
         }
     }
 }
