@@ -139,10 +139,11 @@ pub struct Tolerance {
     pub max_facets: usize,
     /// When a cap stops the run before the gap is met, lower the upper bound by the local
     /// descent of the engine's step 4 (each direction it tries is a supporting halfspace,
-    /// so the bound stays certified). The default; off where any supporting halfspace
-    /// below the lower bounds' scale will do (MaxScale's questions in the selection,
-    /// where the descent's support queries cost more than the expansion and changed no
-    /// layout: see [`crate::fixture::plan::select::SCALE_TOLERANCE`]).
+    /// so the bound stays certified). On by default; off where the caller needs some
+    /// supporting halfspace, not the tightest one found: the selection's MaxScale
+    /// questions in ℝ¹² (`fixture::plan::select::SCALE_TOLERANCE`), where the descent's
+    /// support queries cost more than the expansion and changed no choice on the 2-part
+    /// job.
     pub refine_at_cap: bool,
 }
 
