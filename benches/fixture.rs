@@ -31,7 +31,6 @@ use nalgebra::Vector3;
 
 #[path = "../tests/it/shapes.rs"]
 mod shapes;
-use shapes::box_stl;
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
@@ -148,24 +147,7 @@ fn plan_bench() {
     println!("plan: whole planner per job");
     plan_row("bracket (1 part)", &root.join("examples/bracket/job.toml"));
     let dir = tempfile::tempdir().expect("temp dir");
-    std::fs::write(
-        dir.path().join("plate.stl"),
-        box_stl([0.0, 0.0, 0.0], [120.0, 80.0, 10.0]),
-    )
-    .expect("write");
-    std::fs::write(
-        dir.path().join("block.stl"),
-        box_stl([0.0, 0.0, 0.0], [30.0, 50.0, 25.0]),
-    )
-    .expect("write");
-    let job = "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
-        [[parts]]\nid = \"plate\"\nsource = \"plate.stl\"\n\n\
-        [[parts]]\nid = \"block\"\nsource = \"block.stl\"\npose = { xyz = [45.0, 15.0, 10.0] }\n\n\
-        [mechanics]\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
-        [goal]\nkind = \"max-scale\"\nelements = 6\nseed = 1\n\n\
-        [placement]\nrotation_step = 30.0\ntranslation_samples = 3\n";
-    let file = dir.path().join("job.toml");
-    std::fs::write(&file, job).expect("write job");
+    let file = shapes::plate_and_block_job(dir.path(), "");
     plan_row("plate+block (2 parts)", &file);
     plan_row(
         "assembly (3 parts)",

@@ -347,26 +347,10 @@ fn two_part_max_scale_in_r12_keeps_its_quality() {
     // 0.0853); the engine capped at 400 facets, whose lower bounds are near zero, ended at
     // 0.0407, and at 20,000 facets at 0.0812. The figure is exact in ℝ¹².
     let dir = tempfile::tempdir().expect("temp dir");
-    std::fs::write(
-        dir.path().join("plate.stl"),
-        box_stl([0.0, 0.0, 0.0], [120.0, 80.0, 10.0]),
-    )
-    .expect("write");
-    std::fs::write(
-        dir.path().join("block.stl"),
-        box_stl([0.0, 0.0, 0.0], [30.0, 50.0, 25.0]),
-    )
-    .expect("write");
-    let job = "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
-        [[parts]]\nid = \"plate\"\nsource = \"plate.stl\"\n\n\
-        [[parts]]\nid = \"block\"\nsource = \"block.stl\"\npose = { xyz = [45.0, 15.0, 10.0] }\n\n\
-        [mechanics]\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
-        [goal]\nkind = \"max-scale\"\nelements = 6\nseed = 1\n\n\
-        [placement]\nrotation_step = 30.0\ntranslation_samples = 3\n\n\
-        [fixturing]\nlocating = \"closure\"\n\n\
-        [outputs]\nfiles = [\"layout.json\"]\n";
-    let job_file = dir.path().join("job.toml");
-    std::fs::write(&job_file, job).expect("write job");
+    let job_file = super::shapes::plate_and_block_job(
+        dir.path(),
+        "\n[fixturing]\nlocating = \"closure\"\n\n[outputs]\nfiles = [\"layout.json\"]\n",
+    );
     let (out, code, v) = run_plan(&job_file, None);
     assert_eq!(code, 0, "{v}");
     let doc = reverify(&job_file, &out.path().join("layout.json"));

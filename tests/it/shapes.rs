@@ -47,6 +47,31 @@ pub fn wedge(l: f64, w: f64, h0: f64, beta: f64) -> TriMesh {
     }
 }
 
+/// The 2-part job of the fixture bench and the ℝ¹² plan test: a 30 × 50 × 25 mm block on a
+/// 120 × 80 × 10 mm plate (`plate.stl`, `block.stl` written into `dir`), ball-k, max-scale
+/// with 6 elements; `extra` is appended to the job (more sections). Returns the job file.
+pub fn plate_and_block_job(dir: &std::path::Path, extra: &str) -> std::path::PathBuf {
+    std::fs::write(
+        dir.join("plate.stl"),
+        box_stl([0.0, 0.0, 0.0], [120.0, 80.0, 10.0]),
+    )
+    .expect("write");
+    std::fs::write(
+        dir.join("block.stl"),
+        box_stl([0.0, 0.0, 0.0], [30.0, 50.0, 25.0]),
+    )
+    .expect("write");
+    let job = "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
+        [[parts]]\nid = \"plate\"\nsource = \"plate.stl\"\n\n\
+        [[parts]]\nid = \"block\"\nsource = \"block.stl\"\npose = { xyz = [45.0, 15.0, 10.0] }\n\n\
+        [mechanics]\nmu = 0.25\npart_mu = 0.25\ncone_points = 4\nmeasure = \"ball-k\"\n\n\
+        [goal]\nkind = \"max-scale\"\nelements = 6\nseed = 1\n\n\
+        [placement]\nrotation_step = 30.0\ntranslation_samples = 3\n";
+    let file = dir.join("job.toml");
+    std::fs::write(&file, format!("{job}{extra}")).expect("write job");
+    file
+}
+
 /// A binary-free ASCII STL of an axis-aligned box (mm).
 pub fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
     let v = |i: usize| {
