@@ -564,7 +564,8 @@ pub fn ellipsoid_high_dim(
 ) -> Result<MeasureResult, MeasureError> {
     let model = opts.model.clone().unwrap_or(ForceModel::Sum);
     let b = sys.space.block_dim();
-    let nf = if sys.space == Space::Planar { 2 } else { 3 };
+    // Force components per block (the first `comps` of each block).
+    let nf = comps(sys.space);
     let mut upper = f64::INFINITY;
     let mut force_cuts = Vec::new();
     for j in 0..sys.bodies {

@@ -84,6 +84,14 @@ impl OracleAnswer {
         }
     }
 
+    /// The support of a cover (`Covered`), `None` for a bad facet.
+    pub fn cover_support(self) -> Option<Vec<usize>> {
+        match self {
+            OracleAnswer::Covered { support, .. } => Some(support),
+            OracleAnswer::Bad { .. } => None,
+        }
+    }
+
     /// A proven lower bound on `ρ_L(conv R)` (exact for a confirmed `Bad` answer).
     pub fn quality(&self) -> f64 {
         match self {
@@ -165,10 +173,9 @@ pub trait BadFacetOracle: Sync {
         if self.refute(points, removed, threshold).is_some() {
             return Ok(None);
         }
-        Ok(match self.find_bad_facet(points, Some(threshold))? {
-            OracleAnswer::Covered { support, .. } => Some(support),
-            OracleAnswer::Bad { .. } => None,
-        })
+        Ok(self
+            .find_bad_facet(points, Some(threshold))?
+            .cover_support())
     }
 }
 
@@ -248,8 +255,7 @@ impl BadFacetOracle for LpRayOracle {
             return Ok(OracleAnswer::empty_sample());
         }
         // The ray-shooting LP is over conv({0} ∪ R) already; one shooter lays out R once.
-        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-        let set = crate::measure::engine::SupportSet::hull(&owned);
+        let set = support_set(points);
         let mut sh = crate::measure::polytope::RayShooter::new(&set);
         let mut worst: Option<(f64, DVector<f64>, f64)> = None;
         for q in &self.vertices {
@@ -322,13 +328,13 @@ impl EngineOracle {
     }
 }
 
-impl EngineOracle {
-    /// `P = conv({0} ∪ points)` as the engine's support set.
-    fn support_set(points: &[&DVector<f64>]) -> crate::measure::engine::SupportSet {
-        let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
-        crate::measure::engine::SupportSet::hull(&owned)
-    }
+/// `P = conv({0} ∪ points)` as the engine's support set (the oracles' one layout of `R`).
+fn support_set(points: &[&DVector<f64>]) -> crate::measure::engine::SupportSet {
+    let owned: Vec<DVector<f64>> = points.iter().map(|p| (*p).clone()).collect();
+    crate::measure::engine::SupportSet::hull(&owned)
+}
 
+impl EngineOracle {
     /// [`BadFacetOracle::refute`] on `set`, the support set of the points.
     fn refute_on(
         &self,
@@ -458,7 +464,7 @@ impl BadFacetOracle for EngineOracle {
         toward: &[&DVector<f64>],
         threshold: f64,
     ) -> Option<BadFacet> {
-        self.refute_on(&Self::support_set(points), toward, threshold)
+        self.refute_on(&support_set(points), toward, threshold)
     }
 
     fn find_bad_facet(
@@ -466,7 +472,7 @@ impl BadFacetOracle for EngineOracle {
         points: &[&DVector<f64>],
         threshold: Option<f64>,
     ) -> OracleResult<OracleAnswer> {
-        self.answer_on(&Self::support_set(points), points, threshold)
+        self.answer_on(&support_set(points), points, threshold)
     }
 
     /// As the default, with one support set for the refutation and the engine.
@@ -476,14 +482,13 @@ impl BadFacetOracle for EngineOracle {
         removed: &[&DVector<f64>],
         threshold: f64,
     ) -> OracleResult<Option<Vec<usize>>> {
-        let set = Self::support_set(points);
+        let set = support_set(points);
         if self.refute_on(&set, removed, threshold).is_some() {
             return Ok(None);
         }
-        Ok(match self.answer_on(&set, points, Some(threshold))? {
-            OracleAnswer::Covered { support, .. } => Some(support),
-            OracleAnswer::Bad { .. } => None,
-        })
+        Ok(self
+            .answer_on(&set, points, Some(threshold))?
+            .cover_support())
     }
 }
 
@@ -534,7 +539,7 @@ pub fn recheck_quality(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::measure::hull::ConvexHull;
+    use crate::measure::ball::ball_by_enumeration;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -553,12 +558,7 @@ mod tests {
         for (d, n, seed) in [(3, 20, 1), (3, 60, 2), (6, 40, 3), (6, 80, 4)] {
             let pts = random_points(n, d, seed);
             let refs: Vec<&DVector<f64>> = pts.iter().collect();
-            let hull = ConvexHull::new(&pts).unwrap();
-            let want = hull
-                .facets
-                .iter()
-                .map(|f| f.offset)
-                .fold(f64::INFINITY, f64::min);
+            let want = ball_by_enumeration(&pts).unwrap();
             let got = EngineOracle::new(Target::Ball).quality(&refs).unwrap();
             assert!((got - want).abs() < 1e-7, "d={d} n={n}: {got} vs {want}");
         }
@@ -572,12 +572,7 @@ mod tests {
         for (d, n, seed) in [(3, 40, 21), (6, 60, 22), (6, 120, 23)] {
             let pts = random_points(n, d, seed);
             let refs: Vec<&DVector<f64>> = pts.iter().collect();
-            let hull = ConvexHull::new(&pts).unwrap();
-            let rho = hull
-                .facets
-                .iter()
-                .map(|f| f.offset)
-                .fold(f64::INFINITY, f64::min);
+            let rho = ball_by_enumeration(&pts).unwrap();
             let o = EngineOracle::new(Target::Ball);
             assert!((o.quality(&refs).unwrap() - rho).abs() < 1e-9 * rho.max(1.0));
             match o.find_bad_facet(&refs, Some(0.9 * rho)).unwrap() {
@@ -586,12 +581,7 @@ mod tests {
                     let sub: Vec<&DVector<f64>> = support.iter().map(|&i| refs[i]).collect();
                     // The hull twin: every facet of conv(support) is at least 0.9ρ away.
                     let owned: Vec<DVector<f64>> = sub.iter().map(|p| (*p).clone()).collect();
-                    let sub_rho = ConvexHull::new(&owned)
-                        .unwrap()
-                        .facets
-                        .iter()
-                        .map(|f| f.offset)
-                        .fold(f64::INFINITY, f64::min);
+                    let sub_rho = ball_by_enumeration(&owned).unwrap();
                     assert!(sub_rho >= 0.9 * rho * (1.0 - 1e-9), "{sub_rho} < 0.9·{rho}");
                 }
                 other => panic!("expected a cover, got {other:?}"),
