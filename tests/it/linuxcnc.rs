@@ -49,6 +49,8 @@ const FEED_Z: f64 = 20000.0;
 const WAIT_TIMEOUT: f64 = 3.0;
 /// The whole LinuxCNC run may take this long before it is killed.
 const RUN_TIMEOUT: Duration = Duration::from_secs(1200);
+/// LinuxCNC sessions tried when the test UI gives up waiting on HAL (see [`session`]).
+const SESSIONS: usize = 2;
 /// One LinuxCNC per machine: every run (and the build of the component, which installs it
 /// into LinuxCNC's module folder) takes this lock (`flock`).
 const LOCK: &str = "/tmp/clampwise-linuxcnc.lock";
@@ -376,6 +378,31 @@ fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> (Vec<CncResult>, f64) {
         .args(["a+rwx", run.to_str().unwrap()])
         .output();
     let results = run.join("results.json");
+    for attempt in 1..=SESSIONS {
+        match session(&run, &uid, &fifo, &jobs_json, &results, jobs.len()) {
+            Ok(r) => return r,
+            Err(why) if attempt < SESSIONS => {
+                eprintln!("LinuxCNC session {attempt} ended early, starting it again: {why}")
+            }
+            Err(why) => panic!("LinuxCNC ended early in all {SESSIONS} sessions; the last: {why}"),
+        }
+    }
+    unreachable!("SESSIONS is at least 1")
+}
+
+/// One LinuxCNC session over every job. `Err` when the test UI gave up waiting on HAL
+/// (`timed out waiting for …`: on a heavily loaded machine halcmd or the servo thread can
+/// stall for a minute) before any result was written: a harness failure, not a program's,
+/// so [`run_linuxcnc`] starts a fresh session. Every other failure panics here.
+fn session(
+    run: &Path,
+    uid: &str,
+    fifo: &Path,
+    jobs_json: &Path,
+    results: &Path,
+    count: usize,
+) -> Result<(Vec<CncResult>, f64), String> {
+    let _ = std::fs::remove_file(results);
     // The component is built once per run, under the lock: `halcompile --install` puts it
     // where uspace's `loadrt` looks (LinuxCNC's module folder; it refuses paths).
     let script = format!(
@@ -383,11 +410,11 @@ fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> (Vec<CncResult>, f64) {
     );
     let mut child = Command::new("flock")
         .args([LOCK, "sh", "-c", &script])
-        .current_dir(&run)
-        .env("RTAPI_UID", &uid)
+        .current_dir(run)
+        .env("RTAPI_UID", uid)
         .env("RTAPI_FIFO_PATH", fifo.join("rtapi.sock"))
-        .env("CLAMPWISE_CNC_JOBS", &jobs_json)
-        .env("CLAMPWISE_CNC_RESULTS", &results)
+        .env("CLAMPWISE_CNC_JOBS", jobs_json)
+        .env("CLAMPWISE_CNC_RESULTS", results)
         .env("CLAMPWISE_CNC_JOB_TIMEOUT", "300")
         .stdin(std::process::Stdio::null())
         .stdout(std::fs::File::create(run.join("linuxcnc.out")).unwrap())
@@ -413,7 +440,7 @@ fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> (Vec<CncResult>, f64) {
             // A killed run leaves HAL behind: unload it for the next one.
             let _ = Command::new("halrun")
                 .arg("-U")
-                .env("RTAPI_UID", &uid)
+                .env("RTAPI_UID", uid)
                 .env("RTAPI_FIFO_PATH", fifo.join("rtapi.sock"))
                 .output();
             panic!("LinuxCNC did not finish within {RUN_TIMEOUT:?}:\n{said}\n{err}");
@@ -424,11 +451,15 @@ fn run_linuxcnc(dir: &Path, jobs: &[Job]) -> (Vec<CncResult>, f64) {
         Some(_) => {}
     }
     let secs = t.elapsed().as_secs_f64();
-    eprintln!("LinuxCNC ran {} programs in {secs:.1} s", jobs.len());
-    let text = std::fs::read_to_string(&results)
-        .unwrap_or_else(|_| panic!("no results from the test UI:\n{said}\n{err}"));
+    eprintln!("LinuxCNC ran {count} programs in {secs:.1} s");
+    let Ok(text) = std::fs::read_to_string(results) else {
+        if said.contains("timed out waiting for") || err.contains("timed out waiting for") {
+            return Err(format!("no results from the test UI:\n{said}\n{err}"));
+        }
+        panic!("no results from the test UI:\n{said}\n{err}");
+    };
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    (serde_json::from_value(v["jobs"].clone()).unwrap(), secs)
+    Ok((serde_json::from_value(v["jobs"].clone()).unwrap(), secs))
 }
 
 /// The transition logs compared row by row (state exactly, pose to [`EXACT_MM`] /

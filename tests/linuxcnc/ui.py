@@ -41,6 +41,28 @@ def halcmd(*args):
 HAL_TIMEOUT = 60.0  # s: halcmd may take seconds to reach the realtime master under load
 
 
+def select_job(k, s):
+    """Sets clampwise-beams.job to k and waits until the component says it loaded job k. A
+    halcmd that gave up under load may have set nothing, so the setp is repeated while the
+    job pin is not k; a timeout says what the pins held last."""
+    seen = {}
+
+    def loaded():
+        seen["loaded"] = halcmd("getp", "clampwise-beams.loaded")
+        if seen["loaded"] == str(k):
+            return True
+        seen["job"] = halcmd("getp", "clampwise-beams.job")
+        if seen["job"] != str(k):
+            halcmd("setp", "clampwise-beams.job", str(k))
+        time.sleep(0.1)
+        return False
+
+    try:
+        wait("clampwise-beams.loaded", loaded, HAL_TIMEOUT, s)
+    except RuntimeError as why:
+        raise RuntimeError("%s for job %d (last read: job %r, loaded %r)" % (why, k, seen.get("job"), seen.get("loaded")))
+
+
 def errors(e):
     out = []
     while True:
@@ -101,8 +123,7 @@ def main():
     errors(e)
     results = []
     for k, job in enumerate(jobs):
-        wait("setp clampwise-beams.job", lambda: halcmd("setp", "clampwise-beams.job", str(k)) is not None, HAL_TIMEOUT, s)
-        wait("clampwise-beams.loaded", lambda: halcmd("getp", "clampwise-beams.loaded") == str(k), HAL_TIMEOUT, s)
+        select_job(k, s)
         log = job.get("log_file")
         if log and os.path.exists(log):
             os.remove(log)
