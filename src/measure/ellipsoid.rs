@@ -42,6 +42,12 @@ use crate::wrench::{Space, WrenchSystem};
 pub const ELLIPSOID_REL_GAP: f64 = 1e-8;
 /// Most cutting-plane rounds.
 pub const ELLIPSOID_MAX_ROUNDS: usize = 80;
+/// Most support queries of the engine over all cutting-plane rounds: where the SOCP's
+/// reference points make the engine's runs long, the loop stops with certified bounds
+/// rather than run on. (A planar 4-body layout in ℝ¹²: rounds 1–5 took 40–53 queries each
+/// and reached a gap of 0.3 %, every later round 9,000–10,600, about 1.3 s, for a gap
+/// that went from 0.13 % to 0.07 % over 75 rounds and 100 s.)
+pub const ELLIPSOID_MAX_QUERIES: usize = 30_000;
 /// Bound on `|c̃|` (in characteristic lengths) in the SOCP.
 pub const ELLIPSOID_MAX_OFFSET: f64 = 1e4;
 /// Cuts taken from each engine run: facets with key ≤ this factor × the minimum...
@@ -302,6 +308,8 @@ pub fn ellipsoid_measure(
     let mut best_c = c.clone();
     let mut upper = f64::INFINITY;
     let mut rounds = 0;
+    let mut queries = 0;
+    let mut notes = Vec::new();
     let gap = ELLIPSOID_REL_GAP.max(tol.rel_gap);
     while rounds < ELLIPSOID_MAX_ROUNDS {
         rounds += 1;
@@ -342,6 +350,14 @@ pub fn ellipsoid_measure(
         if upper - lower <= gap * upper {
             break;
         }
+        queries += r.bounds.iterations;
+        if queries >= ELLIPSOID_MAX_QUERIES {
+            notes.push(format!(
+                "the cutting planes stopped at their budget of {ELLIPSOID_MAX_QUERIES} \
+                 support queries after {rounds} rounds"
+            ));
+            break;
+        }
         if c_new
             .iter()
             .zip(&c)
@@ -361,7 +377,7 @@ pub fn ellipsoid_measure(
         closure: true,
         reference_offset: best_c.chunks(p).map(|x| x.to_vec()).collect(),
         separating: None,
-        notes: Vec::new(),
+        notes,
     })
 }
 
