@@ -367,6 +367,72 @@ fn two_part_max_scale_in_r12_keeps_its_quality() {
 }
 
 #[test]
+fn planar_rows_of_blocks_plan_within_the_kit() {
+    // Three and four 40 × 30 mm blocks in a row, touching (planar: ℝ⁹ and ℝ¹², the
+    // selection's `Split` oracle), held by MaxScale with 10 elements. The unconstrained
+    // choice collides or exceeds the kit's counts; excluding the offenders and selecting
+    // again had emptied the 4-block pool of closure (infeasible, although the whole pool
+    // closes with quality 0.17) and left the 3-block row at 0.135 with 4 elements. The
+    // repair fills the conflict-free part of the choice up from the pool: measured 0.2264
+    // (6 elements) and 0.0835 (6 elements).
+    for (blocks, least) in [(3usize, 0.2), (4, 0.08)] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut job = String::from(
+            "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
+             [job]\nname = \"row\"\nspace = \"planar\"\nthickness = 8.0\n\n",
+        );
+        for i in 0..blocks {
+            let (x0, x1) = (40 * i, 40 * i + 40);
+            std::fs::write(
+                dir.path().join(format!("b{i}.json")),
+                format!(
+                    "{{\"format\": \"clampwise.polygon/1\", \"units\": \"mm\", \"vertices\": \
+                     [[{x0}, 0], [{x1}, 0], [{x1}, 30], [{x0}, 30]]}}"
+                ),
+            )
+            .expect("write");
+            job.push_str(&format!(
+                "[[parts]]\nid = \"b{i}\"\nsource = \"b{i}.json\"\n\n"
+            ));
+        }
+        job.push_str(
+            "[mechanics]\nunits = \"mm\"\nmu = 0.3\npart_mu = 0.3\nmeasure = \"ball\"\n\n\
+             [goal]\nkind = \"max-scale\"\nelements = 10\nseed = 3\n\n\
+             [fixturing]\nlocating = \"closure\"\n\n\
+             [outputs]\nfiles = [\"layout.json\"]\n",
+        );
+        let job_file = dir.path().join("job.toml");
+        std::fs::write(&job_file, job).expect("write job");
+        let (out, code, v) = run_plan(&job_file, None);
+        assert_eq!(code, 0, "{blocks} blocks: {v}");
+        let doc = reverify(&job_file, &out.path().join("layout.json"));
+        assert_eq!(doc.bodies.len(), blocks);
+        assert!(doc.elements.len() <= 10);
+        let q = doc.quality.clone().expect("quality");
+        assert!(q.exact, "{blocks} blocks: exact in ℝ^{}", 3 * blocks);
+        assert!(q.value >= least, "{blocks} blocks: quality {}", q.value);
+        // The kit's counts hold.
+        let jd = JobDoc::read(&job_file).expect("job");
+        let (_, kd) = jd.load_kit(&job_file).expect("kit");
+        let kit = Kit::from_doc(&kd);
+        for e in &doc.elements {
+            let el = kit.element(&e.kit_entry).expect("kit entry");
+            let used = doc
+                .elements
+                .iter()
+                .filter(|x| x.kit_entry == e.kit_entry)
+                .count();
+            assert!(
+                el.count == 0 || used <= el.count as usize,
+                "{blocks} blocks: {used} × {} of {}",
+                e.kit_entry,
+                el.count
+            );
+        }
+    }
+}
+
+#[test]
 fn four_part_assembly_plans_and_reverifies() {
     // A base plate with three blocks standing on it, four STL parts with poses: ℝ^24.
     // Closure locating: the blocks stand inside the plate's outline, where no element of

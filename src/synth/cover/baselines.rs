@@ -50,6 +50,48 @@ fn beyond(cands: &Candidates, i: usize, f: &BadFacet) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The closure seed's first candidate among those `open` admits: the one reaching farthest
+/// from the origin (ties: the lower index).
+pub fn closure_seed(cands: &Candidates, open: impl Fn(usize) -> bool) -> Option<usize> {
+    let mut pick: Option<(f64, usize)> = None;
+    for (i, g) in cands.groups.iter().enumerate().filter(|(i, _)| open(*i)) {
+        let m = g.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        if pick.is_none_or(|p| m > p.0) {
+            pick = Some((m, i));
+        }
+    }
+    pick.map(|p| p.1)
+}
+
+/// The closure seed's next candidate among those `open` admits while `conv R` does not
+/// enclose the origin: the one reaching farthest beyond `facet`, or beyond its reverse when
+/// none does and the hyperplane is not a confirmed facet (a degenerate `R` may be open on
+/// both sides). Ties: the lower index.
+pub fn farthest_beyond(
+    cands: &Candidates,
+    facet: &BadFacet,
+    open: impl Fn(usize) -> bool,
+) -> Option<usize> {
+    let mut pick: Option<(f64, usize)> = None;
+    for sign in [1.0, -1.0] {
+        let f = BadFacet {
+            normal: &facet.normal * sign,
+            offset: facet.offset * sign,
+            ..facet.clone()
+        };
+        for i in (0..cands.len()).filter(|&i| open(i)) {
+            let v = beyond(cands, i, &f);
+            if v > super::oracle::SEE_TOL && pick.is_none_or(|p| v > p.0) {
+                pick = Some((v, i));
+            }
+        }
+        if pick.is_some() || facet.confirmed {
+            break;
+        }
+    }
+    pick.map(|p| p.1)
+}
+
 /// The greedy cover from the closure seed. `target`: stop when the quality reaches it;
 /// `max_size`: stop at this many candidates. At least one of them should be given.
 pub fn greedy_cover(
@@ -80,15 +122,7 @@ pub fn greedy_cover_shortlist(
     let mut evaluations = 0;
     let size_cap = max_size.unwrap_or(n).min(n);
     // Closure seed.
-    let mut first = 0;
-    let mut best = f64::NEG_INFINITY;
-    for (i, g) in cands.groups.iter().enumerate() {
-        let m = g.iter().map(|p| p.norm()).fold(0.0, f64::max);
-        if m > best {
-            best = m;
-            first = i;
-        }
-    }
+    let first = closure_seed(cands, |_| true).unwrap_or(0);
     order.push(first);
     chosen[first] = true;
     let mut answer = oracle.find_bad_facet(&cands.points_of(&order), None)?;
@@ -98,24 +132,7 @@ pub fn greedy_cover_shortlist(
         if facet.key > CLOSURE_KEY || order.len() >= size_cap {
             break;
         }
-        let mut pick: Option<(f64, usize)> = None;
-        for sign in [1.0, -1.0] {
-            let f = BadFacet {
-                normal: &facet.normal * sign,
-                offset: facet.offset * sign,
-                ..facet.clone()
-            };
-            for i in (0..n).filter(|&i| !chosen[i]) {
-                let v = beyond(cands, i, &f);
-                if v > super::oracle::SEE_TOL && pick.is_none_or(|p| v > p.0) {
-                    pick = Some((v, i));
-                }
-            }
-            if pick.is_some() || facet.confirmed {
-                break;
-            }
-        }
-        let Some((_, i)) = pick else {
+        let Some(i) = farthest_beyond(cands, facet, |i| !chosen[i]) else {
             break;
         };
         order.push(i);
