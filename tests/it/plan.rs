@@ -374,8 +374,14 @@ fn planar_rows_of_blocks_plan_within_the_kit() {
     // again had emptied the 4-block pool of closure (infeasible, although the whole pool
     // closes with quality 0.17) and left the 3-block row at 0.135 with 4 elements. The
     // repair fills the conflict-free part of the choice up from the pool: measured 0.2264
-    // (6 elements) and 0.0835 (6 elements).
-    for (blocks, least) in [(3usize, 0.2), (4, 0.08)] {
+    // (6 elements) and 0.0835 (6 elements). Five blocks (ℝ¹⁵, above `select::HIGH_DIM`:
+    // coarse cones, one placement, bounds from the capped engine): [0.0744, 0.0862].
+    for (blocks, least, part_mu) in [
+        (3usize, 0.2, 0.3),
+        (4, 0.08, 0.3),
+        (5, 0.07, 0.3),
+        (4, 0.0, 0.0),
+    ] {
         let dir = tempfile::tempdir().expect("temp dir");
         let mut job = String::from(
             "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
@@ -395,22 +401,37 @@ fn planar_rows_of_blocks_plan_within_the_kit() {
                 "[[parts]]\nid = \"b{i}\"\nsource = \"b{i}.json\"\n\n"
             ));
         }
-        job.push_str(
-            "[mechanics]\nunits = \"mm\"\nmu = 0.3\npart_mu = 0.3\nmeasure = \"ball\"\n\n\
+        job.push_str(&format!(
+            "[mechanics]\nunits = \"mm\"\nmu = 0.3\npart_mu = {part_mu:?}\nmeasure = \"ball\"\n\n\
              [goal]\nkind = \"max-scale\"\nelements = 10\nseed = 3\n\n\
              [fixturing]\nlocating = \"closure\"\n\n\
              [outputs]\nfiles = [\"layout.json\"]\n",
-        );
+        ));
         let job_file = dir.path().join("job.toml");
         std::fs::write(&job_file, job).expect("write job");
         let (out, code, v) = run_plan(&job_file, None);
+        if part_mu == 0.0 {
+            // Without friction between the blocks the middle ones need elements above and
+            // below, which collide: infeasible, and the reason says that the candidates
+            // together would hold the parts (the kit's reach is not what failed).
+            assert_eq!(code, 1, "{blocks} frictionless blocks: {v}");
+            let doc = reverify(&job_file, &out.path().join("layout.json"));
+            let why = doc.reason.clone().unwrap_or_default();
+            assert!(
+                why.contains("all the candidates of this placement together would hold them"),
+                "{why}"
+            );
+            continue;
+        }
         assert_eq!(code, 0, "{blocks} blocks: {v}");
         let doc = reverify(&job_file, &out.path().join("layout.json"));
         assert_eq!(doc.bodies.len(), blocks);
         assert!(doc.elements.len() <= 10);
         let q = doc.quality.clone().expect("quality");
-        assert!(q.exact, "{blocks} blocks: exact in ℝ^{}", 3 * blocks);
-        assert!(q.value >= least, "{blocks} blocks: quality {}", q.value);
+        if blocks <= 4 {
+            assert!(q.exact, "{blocks} blocks: exact in ℝ^{}", 3 * blocks);
+        }
+        assert!(q.lower >= least, "{blocks} blocks: quality {}", q.lower);
         // The kit's counts hold.
         let jd = JobDoc::read(&job_file).expect("job");
         let (_, kd) = jd.load_kit(&job_file).expect("kit");
