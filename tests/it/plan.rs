@@ -412,13 +412,15 @@ fn planar_rows_of_blocks_plan_within_the_kit() {
         let (out, code, v) = run_plan(&job_file, None);
         if part_mu == 0.0 {
             // Without friction between the blocks the middle ones need elements above and
-            // below, which collide: infeasible, and the reason says that the candidates
-            // together would hold the parts (the kit's reach is not what failed).
+            // below: the candidates together hold the parts, but the exact search
+            // (`select::fitting_closure`) proves that every set of them that does breaks
+            // the kit's counts or clearances, and the reason says so.
             assert_eq!(code, 1, "{blocks} frictionless blocks: {v}");
             let doc = reverify(&job_file, &out.path().join("layout.json"));
             let why = doc.reason.clone().unwrap_or_default();
             assert!(
-                why.contains("all the candidates of this placement together would hold them"),
+                why.contains("all the candidates of this placement together would hold them")
+                    && why.contains("every set of them that does needs elements that collide"),
                 "{why}"
             );
             continue;
