@@ -376,12 +376,12 @@ fn planar_rows_of_blocks_plan_within_the_kit() {
     // repair fills the conflict-free part of the choice up from the pool: measured 0.2264
     // (6 elements) and 0.0835 (6 elements). With a collision-dropped member no longer
     // using up its entry's count, the 4-block repair alone reached 0.0443; the deeper
-    // repair (when the reselection ends without reaching the goal: every conflicting
-    // round repaired from other starts, then drop-and-refill moves) reaches 0.1046 with 7
-    // elements. Five blocks (ℝ¹⁵, above `select::HIGH_DIM`: coarse cones, one placement,
+    // repair (when the reselection ends without reaching the goal, every conflicting
+    // round repaired from other starts; drop-and-refill moves on the repair the placement
+    // gives) reaches 0.1046 with 7 elements, and the 3-block row 0.2590. Five blocks (ℝ¹⁵, above `select::HIGH_DIM`: coarse cones, one placement,
     // bounds from the capped engine): [0.0744, 0.0862].
     for (blocks, least, part_mu) in [
-        (3usize, 0.2, 0.3),
+        (3usize, 0.25, 0.3),
         (4, 0.1, 0.3),
         (5, 0.07, 0.3),
         (4, 0.0, 0.0),
