@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use clampwise::doc::layout::{ElementSolid, LayoutDoc, LayoutStatus};
 
 use super::common::{clampwise, stderr, stdout};
-use super::shapes::box_stl;
+use super::shapes::{block_row_job_head, box_stl};
 
 /// A 120 x 80 x 30 mm block job with `extra` TOML appended.
 fn block_job(dir: &Path, extra: &str) -> PathBuf {
@@ -501,5 +501,65 @@ fn a_pin_in_a_hole_that_would_trap_the_part_is_caught_by_the_sweep_and_not_chose
         } else {
             assert!(trapped.is_some_and(|n| n > 0), "{name}: {:?}", doc.dropped);
         }
+    }
+}
+
+#[test]
+fn a_row_of_blocks_is_located_through_its_part_contacts() {
+    // Three and four 40 × 30 mm blocks in a row, touching (planar, ℝ⁹ and ℝ¹²), with
+    // deterministic locating. No kit element can push an end block onto an end stop from
+    // its own far side (the neighbour is there): the stop is loaded by the clamp at the
+    // row's other end, through the part–part contacts. Before the locator pool counted
+    // such a push, every locator set stopped one rank short (the row's length was left
+    // free) and both rows were infeasible; measured 0.2491 (3 blocks, 6 elements) and
+    // 0.1804 (4 blocks, 7 elements).
+    for (blocks, least) in [(3usize, 0.2), (4, 0.12)] {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut job = block_row_job_head(dir.path(), blocks);
+        job.push_str(
+            "[mechanics]\nunits = \"mm\"\nmu = 0.3\nmeasure = \"ball\"\n\n\
+             [goal]\nkind = \"max-scale\"\nelements = 10\nseed = 3\n\n\
+             [fixturing]\nlocating = \"deterministic\"\n\n\
+             [outputs]\nfiles = [\"layout.json\"]\n",
+        );
+        let file = dir.path().join("job.toml");
+        std::fs::write(&file, job).expect("write job");
+        let (_out, code, doc) = plan(&file);
+        assert_eq!(code, 0, "{blocks} blocks: {:?}", doc.reason);
+        assert_eq!(doc.status, LayoutStatus::Ok);
+        assert!(doc.elements.len() <= 10);
+        let l = doc.locating.as_ref().expect("locating");
+        assert_eq!((l.rank, l.dimension), (3 * blocks, 3 * blocks));
+        assert!(l.deterministic && l.clamps_toward_locators, "{:?}", l.note);
+        assert_eq!(l.form_closure, Some(true));
+        let q = doc.quality.as_ref().expect("quality");
+        assert!(q.lower >= least, "{blocks} blocks: quality {}", q.lower);
+        // An element locates the row's length at one end block, and no clamp on that
+        // block pushes along the row: its stop is loaded through the other blocks.
+        let along = |c: &clampwise::doc::layout::FlatContact| c.normal[0].abs() > 0.9;
+        let ends = [0, blocks - 1];
+        let stop = doc.contacts.iter().find(|c| {
+            c.source.starts_with('E')
+                && c.role.as_deref() == Some("locator")
+                && ends.contains(&c.body)
+                && along(c)
+        });
+        let stop = stop.unwrap_or_else(|| panic!("{blocks} blocks: no end stop"));
+        assert!(
+            !doc.contacts
+                .iter()
+                .any(|c| c.role.as_deref() == Some("clamp") && c.body == stop.body && along(c)),
+            "{blocks} blocks: a clamp pushes the stop's block along the row itself"
+        );
+        let other = ends.iter().find(|&&b| b != stop.body).copied().unwrap();
+        assert!(
+            doc.contacts
+                .iter()
+                .any(|c| c.role.as_deref() == Some("clamp")
+                    && c.body == other
+                    && along(c)
+                    && c.normal[0] * stop.normal[0] < 0.0),
+            "{blocks} blocks: no clamp pushes the row onto its end stop from block {other}"
+        );
     }
 }

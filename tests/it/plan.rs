@@ -16,7 +16,7 @@ use clampwise::wrench::{FrictionOptions, Space, WrenchSystem};
 use nalgebra::{Isometry3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
 
 use super::common::{clampwise, copy_files, root, stderr, stdout, usd_validate};
-use super::shapes::box_stl;
+use super::shapes::{block_row_job_head, box_stl};
 
 fn example(name: &str) -> PathBuf {
     root().join("examples").join(name).join("job.toml")
@@ -387,24 +387,7 @@ fn planar_rows_of_blocks_plan_within_the_kit() {
         (4, 0.0, 0.0),
     ] {
         let dir = tempfile::tempdir().expect("temp dir");
-        let mut job = String::from(
-            "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
-             [job]\nname = \"row\"\nspace = \"planar\"\nthickness = 8.0\n\n",
-        );
-        for i in 0..blocks {
-            let (x0, x1) = (40 * i, 40 * i + 40);
-            std::fs::write(
-                dir.path().join(format!("b{i}.json")),
-                format!(
-                    "{{\"format\": \"clampwise.polygon/1\", \"units\": \"mm\", \"vertices\": \
-                     [[{x0}, 0], [{x1}, 0], [{x1}, 30], [{x0}, 30]]}}"
-                ),
-            )
-            .expect("write");
-            job.push_str(&format!(
-                "[[parts]]\nid = \"b{i}\"\nsource = \"b{i}.json\"\n\n"
-            ));
-        }
+        let mut job = block_row_job_head(dir.path(), blocks);
         job.push_str(&format!(
             "[mechanics]\nunits = \"mm\"\nmu = 0.3\npart_mu = {part_mu:?}\nmeasure = \"ball\"\n\n\
              [goal]\nkind = \"max-scale\"\nelements = 10\nseed = 3\n\n\

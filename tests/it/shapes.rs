@@ -72,6 +72,32 @@ pub fn plate_and_block_job(dir: &std::path::Path, extra: &str) -> std::path::Pat
     file
 }
 
+/// A planar job's head for `blocks` 40 × 30 mm blocks in a row, touching (`b0` at
+/// x = 0–40 mm, `b1` at 40–80 mm, …): writes their polygon files into `dir` and returns the
+/// `[job]` and `[[parts]]` tables (kit `system16-metric`, 8 mm thick); the caller appends
+/// the mechanics, goal and fixturing.
+pub fn block_row_job_head(dir: &std::path::Path, blocks: usize) -> String {
+    let mut job = String::from(
+        "format = \"clampwise.job/1\"\nkit = \"system16-metric\"\n\n\
+         [job]\nname = \"row\"\nspace = \"planar\"\nthickness = 8.0\n\n",
+    );
+    for i in 0..blocks {
+        let (x0, x1) = (40 * i, 40 * i + 40);
+        std::fs::write(
+            dir.join(format!("b{i}.json")),
+            format!(
+                "{{\"format\": \"clampwise.polygon/1\", \"units\": \"mm\", \"vertices\": \
+                 [[{x0}, 0], [{x1}, 0], [{x1}, 30], [{x0}, 30]]}}"
+            ),
+        )
+        .expect("write");
+        job.push_str(&format!(
+            "[[parts]]\nid = \"b{i}\"\nsource = \"b{i}.json\"\n\n"
+        ));
+    }
+    job
+}
+
 /// A binary-free ASCII STL of an axis-aligned box (mm).
 pub fn box_stl(lo: [f64; 3], hi: [f64; 3]) -> String {
     let v = |i: usize| {
