@@ -506,14 +506,17 @@ fn a_pin_in_a_hole_that_would_trap_the_part_is_caught_by_the_sweep_and_not_chose
 
 #[test]
 fn a_row_of_blocks_is_located_through_its_part_contacts() {
-    // Three and four 40 × 30 mm blocks in a row, touching (planar, ℝ⁹ and ℝ¹²), with
-    // deterministic locating. No kit element can push an end block onto an end stop from
-    // its own far side (the neighbour is there): the stop is loaded by the clamp at the
-    // row's other end, through the part–part contacts. Before the locator pool counted
+    // Three, four and five 40 × 30 mm blocks in a row, touching (planar, ℝ⁹, ℝ¹², ℝ¹⁵),
+    // with deterministic locating. No kit element can push an end block onto an end stop
+    // from its own far side (the neighbour is there): the stop is loaded by the clamp at
+    // the row's other end, through the part–part contacts. Before the locator pool counted
     // such a push, every locator set stopped one rank short (the row's length was left
-    // free) and both rows were infeasible; measured 0.2491 (3 blocks, 6 elements) and
-    // 0.1804 (4 blocks, 7 elements).
-    for (blocks, least) in [(3usize, 0.2), (4, 0.12)] {
+    // free) and all three rows were infeasible; measured 0.2491 (3 blocks, 6 elements) and
+    // 0.1804 (4 blocks, 7 elements). The 200 mm row's middle block is out of every
+    // locator's reach on the 8 best placements; placements whose locators cannot reach
+    // full rank no longer use up that count, and a later one gives [0.1294, 0.1613]
+    // (6 elements).
+    for (blocks, least) in [(3usize, 0.2), (4, 0.12), (5, 0.1)] {
         let dir = tempfile::tempdir().expect("temp dir");
         let mut job = block_row_job_head(dir.path(), blocks);
         job.push_str(
