@@ -774,3 +774,39 @@ fn two_box_urdf_stack_plans() {
         }
     }
 }
+
+#[test]
+fn a_max_scale_count_below_what_locating_needs_is_exceeded_with_a_warning() {
+    // max-scale with 3 elements on a 120 × 80 × 40 mm box: deterministic locating (the
+    // default) takes 2 locators and then the clamps that close them, 5 elements in all
+    // (measured); the layout keeps them and its warnings say so. Closure locating plans
+    // within the 3.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let job = box_job(dir.path(), [120.0, 80.0, 40.0], "\"layout.json\"");
+    let (out, code, v) = run_plan(&job, None);
+    assert_eq!(code, 0, "{v}");
+    let doc = LayoutDoc::read(&out.path().join("layout.json")).expect("layout");
+    assert!(doc.locating.as_ref().is_some_and(|l| l.deterministic));
+    assert!(doc.elements.len() > 3, "{} elements", doc.elements.len());
+    let w = doc
+        .warnings
+        .iter()
+        .find(|w| w.contains("more than [goal] elements = 3"))
+        .unwrap_or_else(|| panic!("no warning: {:?}", doc.warnings));
+    assert!(
+        w.contains(&format!("the layout has {} elements", doc.elements.len())),
+        "{w}"
+    );
+    let mut text = std::fs::read_to_string(&job).expect("job");
+    text.push_str("\n[fixturing]\nlocating = \"closure\"\n");
+    std::fs::write(&job, text).expect("write job");
+    let (out, code, v) = run_plan(&job, None);
+    assert_eq!(code, 0, "{v}");
+    let doc = LayoutDoc::read(&out.path().join("layout.json")).expect("layout");
+    assert!(doc.elements.len() <= 3, "{} elements", doc.elements.len());
+    assert!(
+        !doc.warnings.iter().any(|w| w.contains("more than [goal]")),
+        "{:?}",
+        doc.warnings
+    );
+}
