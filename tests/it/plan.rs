@@ -810,3 +810,28 @@ fn a_max_scale_count_below_what_locating_needs_is_exceeded_with_a_warning() {
         doc.warnings
     );
 }
+
+#[test]
+fn a_block_on_a_plate_is_not_located_on_any_placement_and_the_reason_says_so() {
+    // The 2-part job with deterministic locating (the default): the block stands inside
+    // the plate's outline, where no element reaches its sides, so its position along the
+    // plate stays free on every placement. The selection walks down the placements past
+    // those whose locators cannot reach full rank; the reason names the free body and says
+    // that none of the placements searched does better.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let job =
+        super::shapes::plate_and_block_job(dir.path(), "\n[outputs]\nfiles = [\"layout.json\"]\n");
+    let (out, code, v) = run_plan(&job, None);
+    assert_eq!(code, 1, "{v}");
+    let doc = LayoutDoc::read(&out.path().join("layout.json")).expect("layout");
+    assert_eq!(doc.status, LayoutStatus::Infeasible);
+    let why = doc.reason.clone().unwrap_or_default();
+    assert!(
+        why.contains("not located deterministically") && why.contains("block stays free along"),
+        "{why}"
+    );
+    assert!(
+        why.contains("placements searched do the locator candidates reach rank 12"),
+        "{why}"
+    );
+}
