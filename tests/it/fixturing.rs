@@ -504,6 +504,22 @@ fn a_pin_in_a_hole_that_would_trap_the_part_is_caught_by_the_sweep_and_not_chose
     }
 }
 
+/// A planar row of `blocks` touching 40 × 30 mm blocks in `dir` (μ = 0.3, the ball
+/// measure), planned for max-scale with `elements` and deterministic locating: the job
+/// file's path.
+fn deterministic_row_job(dir: &Path, blocks: usize, elements: usize) -> PathBuf {
+    let mut job = block_row_job_head(dir, blocks);
+    job.push_str(&format!(
+        "[mechanics]\nunits = \"mm\"\nmu = 0.3\nmeasure = \"ball\"\n\n\
+         [goal]\nkind = \"max-scale\"\nelements = {elements}\nseed = 3\n\n\
+         [fixturing]\nlocating = \"deterministic\"\n\n\
+         [outputs]\nfiles = [\"layout.json\"]\n"
+    ));
+    let file = dir.join("job.toml");
+    std::fs::write(&file, job).expect("write job");
+    file
+}
+
 #[test]
 fn a_row_of_blocks_is_located_through_its_part_contacts() {
     // Three, four and five 40 × 30 mm blocks in a row, touching (planar, ℝ⁹, ℝ¹², ℝ¹⁵),
@@ -518,16 +534,7 @@ fn a_row_of_blocks_is_located_through_its_part_contacts() {
     // (6 elements).
     for (blocks, least) in [(3usize, 0.2), (4, 0.12), (5, 0.1)] {
         let dir = tempfile::tempdir().expect("temp dir");
-        let mut job = block_row_job_head(dir.path(), blocks);
-        job.push_str(
-            "[mechanics]\nunits = \"mm\"\nmu = 0.3\nmeasure = \"ball\"\n\n\
-             [goal]\nkind = \"max-scale\"\nelements = 10\nseed = 3\n\n\
-             [fixturing]\nlocating = \"deterministic\"\n\n\
-             [outputs]\nfiles = [\"layout.json\"]\n",
-        );
-        let file = dir.path().join("job.toml");
-        std::fs::write(&file, job).expect("write job");
-        let (_out, code, doc) = plan(&file);
+        let (_out, code, doc) = plan(&deterministic_row_job(dir.path(), blocks, 10));
         assert_eq!(code, 0, "{blocks} blocks: {:?}", doc.reason);
         assert_eq!(doc.status, LayoutStatus::Ok);
         assert!(doc.elements.len() <= 10);
@@ -565,4 +572,33 @@ fn a_row_of_blocks_is_located_through_its_part_contacts() {
             "{blocks} blocks: no clamp pushes the row onto its end stop from block {other}"
         );
     }
+}
+
+#[test]
+fn a_located_row_that_no_clamps_hold_says_so_and_names_the_kits_clamps() {
+    // Six 40 × 30 mm blocks in a row (ℝ¹⁸), deterministic locating: plate locators and an
+    // end stop fix every block's position, but the clamp positions those locators balance
+    // do not, even all together, push the middle blocks onto them. The reason says that
+    // (before, it was the closure mode's "no layout with this kit immobilizes every
+    // part") and names the kit's clamp entries with their counts, what a user can change.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let (_out, code, doc) = plan(&deterministic_row_job(dir.path(), 6, 12));
+    assert_eq!(code, 1, "{:?}", doc.reason);
+    assert_eq!(doc.status, LayoutStatus::Infeasible);
+    let l = doc.locating.as_ref().expect("locating");
+    assert_eq!((l.rank, l.dimension), (18, 18));
+    let reason = doc.reason.as_deref().unwrap_or_default();
+    assert!(
+        reason.starts_with("the locators fix every part's position, but no clamps"),
+        "{reason}"
+    );
+    assert!(reason.contains("can still move"), "{reason}");
+    assert!(
+        reason.contains("not even all the clamp positions these locators balance"),
+        "{reason}"
+    );
+    assert!(
+        reason.contains("the kit's clamps: clamp-side-screw × 4"),
+        "{reason}"
+    );
 }
