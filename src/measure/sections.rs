@@ -29,6 +29,19 @@
 //! The bound is tight when the limiting facets of `P` lie in one block; it loses at most a
 //! factor `k` (`√k` for the ball) against `min_j σ_j`.
 //!
+//! What a tighter bound would take, measured outside the tree (2026-12-25, the 20 stacks
+//! of `figures-stacks/after/ball-k/3`, ℝ¹⁸, 130 points each): `1/ρ` is the maximum of
+//! `Σ_j |u_j|` over the polar `{u : w·u ≤ 1}`, a convex function over a polytope. Its
+//! Shor semidefinite relaxation (a 37 × 37 moment matrix of `(1, u, v)`, `v` the blocks'
+//! unit vectors) with the products of the polar's inequalities in pairs (8,515) and with
+//! the blocks' balls (390 second-order cones), solved by Clarabel's semidefinite cone
+//! from Python, would take the median gap from 14.3 % to 3.6 % (largest 21.8 % to
+//! 14.4 %), at a median 29 s per stack and with the solver's value not yet certified.
+//! Without the semidefinite cone (products only) the bound is looser than these
+//! sections; cutting planes on the smallest eigenvector converge slowly (30 rounds,
+//! 180 s, to within 0.3 % of the semidefinite value on one stack). Clarabel's
+//! semidefinite cone needs a BLAS/LAPACK provider, which the default build does not have.
+//!
 //! ## The upper bound
 //! Every LP's dual is a supporting halfspace `y·x ≤ h_P(y)` of `P`, so
 //! `ρ_L(P) ≤ h_P(y) / h_L(y)` with `h_P` evaluated exactly from the points. Besides the
