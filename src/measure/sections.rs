@@ -37,9 +37,10 @@
 //! the blocks' balls (390 second-order cones), solved by Clarabel's semidefinite cone
 //! from Python, would take the median gap from 14.3 % to 3.6 % (largest 21.8 % to
 //! 14.4 %), at a median 29 s per stack and with the solver's value not yet certified.
-//! Without the semidefinite cone (products only) the bound is looser than these
-//! sections; cutting planes on the smallest eigenvector converge slowly (30 rounds,
-//! 180 s, to within 0.3 % of the semidefinite value on one stack). Clarabel's
+//! Without the semidefinite cone (products only) the bound was looser than these
+//! sections on the one stack tried (0.0242 against 0.0289), and cutting planes on the
+//! smallest eigenvector converged slowly (30 rounds, 180 s, to within 0.3 % of the
+//! semidefinite value on one stack). Clarabel's
 //! semidefinite cone needs a BLAS/LAPACK provider, which the default build does not have.
 //!
 //! ## The upper bound
